@@ -1,0 +1,42 @@
+# wmarl — one entry point for setup, tests, demo and the paper's reproduction.
+# CPU PyTorch by default (a local wheel on this machine); override for GPUs, e.g.
+#   make test TORCH="torch==2.13.0 --index-url https://download.pytorch.org/whl/cu124"
+PYTHON ?= python3
+VENV   ?= .venv
+TORCH  ?= torch==2.13.0
+PY     := $(VENV)/bin/python
+WMARL  := $(VENV)/bin/wmarl
+STAMP  := $(VENV)/.installed
+
+.PHONY: install test test-slow lint demo reproduce bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q $(TORCH)
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check warehouse_marl tests scripts
+
+test: $(STAMP) lint
+	$(VENV)/bin/pytest -q
+
+test-slow: $(STAMP)
+	$(VENV)/bin/pytest -q -m slow
+
+demo: $(STAMP)
+	$(WMARL) demo
+
+bench: $(STAMP)
+	$(WMARL) bench env
+	$(WMARL) bench train
+
+reproduce: $(STAMP)
+	$(WMARL) reproduce
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

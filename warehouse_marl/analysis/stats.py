@@ -1,0 +1,254 @@
+"""Statistics for learning curves: smoothing, a common step grid, onsets, bootstrap, AUC.
+
+Kept free of pandas and plotting so that every number in the summary and the figures comes
+from a few small functions that the tests pin down with hand-computed answers.
+
+Conventions used throughout the analysis:
+
+- A *curve* is a per-episode series ordered by the env step at which each episode ended.
+- Smoothing is a trailing mean over episodes (the value at episode ``i`` only uses episodes
+  ``<= i``), so an onset read off a smoothed curve is never earlier than the data allows.
+- Runs of one case end their episodes at different steps, so curves are compared on a common
+  grid of fixed-width step bins: a bin holds the mean of the (smoothed) values of the episodes
+  that *ended* in it, ``(left, right]``; a bin with no episode is NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "Grid",
+    "auc",
+    "band",
+    "bin_to_grid",
+    "bootstrap_ci",
+    "bootstrap_diff_ci",
+    "make_grid",
+    "max_drawdown",
+    "nice_width",
+    "onset_step",
+    "rolling_mean",
+]
+
+
+def rolling_mean(values: np.ndarray, window: int, min_periods: int = 1) -> np.ndarray:
+    """Trailing mean over the last ``window`` values (fewer at the start, down to ``min_periods``).
+
+    Entries with fewer than ``min_periods`` values in their window are NaN: the onset detection
+    asks for full windows so that one lucky early episode cannot count as learning.
+    """
+    if window < 1:
+        raise ValueError(f"smoothing window must be >= 1 episode, got {window}")
+    x = np.asarray(values, dtype=float)
+    n = x.shape[0]
+    if n == 0:
+        return x.copy()
+    csum = np.concatenate([[0.0], np.cumsum(x)])
+    idx = np.arange(n)
+    lo = np.maximum(idx + 1 - window, 0)
+    count = idx + 1 - lo
+    out = (csum[idx + 1] - csum[lo]) / count
+    out[count < max(1, min_periods)] = np.nan
+    return out
+
+
+def nice_width(raw: float) -> int:
+    """Round a bin width up to 1, 2, 2.5 or 5 times a power of ten, so axis text reads well."""
+    if raw <= 1:
+        return 1
+    exp = 10 ** math.floor(math.log10(raw))
+    for m in (1, 2, 2.5, 5, 10):
+        w = m * exp
+        if w >= raw - 1e-9:
+            return int(math.ceil(w))
+    return int(10 * exp)  # pragma: no cover - the loop always returns
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Fixed-width step bins ``(edges[i], edges[i+1]]`` shared by every run of a sweep."""
+
+    edges: np.ndarray
+
+    @property
+    def width(self) -> int:
+        return int(self.edges[1] - self.edges[0])
+
+    @property
+    def centres(self) -> np.ndarray:
+        return 0.5 * (self.edges[:-1] + self.edges[1:])
+
+    @property
+    def end(self) -> int:
+        return int(self.edges[-1])
+
+    def __len__(self) -> int:
+        return len(self.edges) - 1
+
+
+def make_grid(max_step: int, n_bins: int = 200, min_width: int = 1) -> Grid:
+    """Grid from step 0 to at least ``max_step`` with about ``n_bins`` bins of a 'nice' width.
+
+    ``min_width`` should be the longest episode, so that every bin a run covers holds at least
+    one of its episode ends (otherwise the band would have holes inside a run).
+    """
+    if max_step <= 0:
+        raise ValueError(f"max_step must be positive, got {max_step}")
+    width = nice_width(max(max_step / max(1, n_bins), float(min_width)))
+    n = max(1, math.ceil(max_step / width))
+    return Grid(edges=np.arange(n + 1, dtype=float) * width)
+
+
+def bin_to_grid(steps: np.ndarray, values: np.ndarray, grid: Grid) -> np.ndarray:
+    """Mean of ``values`` whose step falls in each bin ``(left, right]``; NaN for empty bins.
+
+    NaN values are ignored (they do not make a bin count as covered).
+    """
+    s = np.asarray(steps, dtype=float)
+    v = np.asarray(values, dtype=float)
+    idx = np.searchsorted(grid.edges, s, side="left") - 1
+    keep = (idx >= 0) & (idx < len(grid)) & ~np.isnan(v)
+    sums = np.bincount(idx[keep], weights=v[keep], minlength=len(grid))
+    counts = np.bincount(idx[keep], minlength=len(grid))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = sums / counts
+    out[counts == 0] = np.nan
+    return out
+
+
+def band(matrix: np.ndarray) -> dict[str, np.ndarray]:
+    """Min, max and mean over seeds (rows), only in bins where every seed has data.
+
+    Restricting to full columns keeps the band honest: a band over the seeds that happen to have
+    reached a step would shrink to a line when only one run is left.
+    """
+    m = np.atleast_2d(np.asarray(matrix, dtype=float))
+    full = ~np.isnan(m).any(axis=0) if m.shape[0] else np.zeros(m.shape[1], bool)
+    out = {k: np.full(m.shape[1], np.nan) for k in ("min", "max", "mean")}
+    if full.any():
+        out["min"][full] = m[:, full].min(axis=0)
+        out["max"][full] = m[:, full].max(axis=0)
+        out["mean"][full] = m[:, full].mean(axis=0)
+    out["full"] = full
+    return out
+
+
+def onset_step(steps: np.ndarray, smoothed: np.ndarray, threshold: float) -> int | None:
+    """First step at which the smoothed curve reaches ``threshold``; None if it never does.
+
+    NaN entries (windows not yet full) never count.
+    """
+    v = np.asarray(smoothed, dtype=float)
+    hit = np.flatnonzero(np.nan_to_num(v, nan=-np.inf) >= threshold)
+    if hit.size == 0:
+        return None
+    return int(np.asarray(steps)[hit[0]])
+
+
+def auc(x: np.ndarray, y: np.ndarray) -> float:
+    """Trapezoid area under ``y(x)`` over its non-NaN points, divided by the span they cover.
+
+    Dividing by the span turns the area into an average return per episode over training, so
+    runs of different lengths stay on the same scale. A single point returns its value.
+    """
+    xa = np.asarray(x, dtype=float)
+    ya = np.asarray(y, dtype=float)
+    ok = ~np.isnan(ya)
+    xa, ya = xa[ok], ya[ok]
+    if xa.size == 0:
+        return float("nan")
+    if xa.size == 1 or xa[-1] == xa[0]:
+        return float(ya.mean())
+    area = float(np.sum(0.5 * (ya[1:] + ya[:-1]) * np.diff(xa)))
+    return area / float(xa[-1] - xa[0])
+
+
+def max_drawdown(y: np.ndarray) -> float:
+    """Largest drop below the running maximum, as a fraction of that maximum.
+
+    Used after the onset to say whether a curve keeps what it learned (the paper's Fig. 20
+    point); NaN when the curve never rises above zero.
+    """
+    ya = np.asarray(y, dtype=float)
+    ya = ya[~np.isnan(ya)]
+    if ya.size == 0:
+        return float("nan")
+    peak = np.maximum.accumulate(ya)
+    pos = peak > 0
+    if not pos.any():
+        return float("nan")
+    return float(np.max((peak[pos] - ya[pos]) / peak[pos]))
+
+
+def _resample_stat(
+    values: np.ndarray, stat: Callable[[np.ndarray], np.ndarray], n_boot: int, rng: np.random.Generator
+) -> np.ndarray:
+    """``stat`` over ``n_boot`` resamples (with replacement) of ``values``, vectorised.
+
+    ``stat`` receives an array ``[n_boot, n, ...]`` and must reduce axis 1.
+    """
+    n = values.shape[0]
+    idx = rng.integers(0, n, size=(n_boot, n))
+    return stat(values[idx])
+
+
+def _mean_axis1(a: np.ndarray) -> np.ndarray:
+    return a.mean(axis=1)
+
+
+def bootstrap_ci(
+    values: np.ndarray,
+    n_boot: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+    stat: Callable[[np.ndarray], np.ndarray] = _mean_axis1,
+) -> tuple[float, float, float]:
+    """(point, low, high): percentile bootstrap interval of ``stat`` over seeds.
+
+    The point estimate is ``stat`` of the data itself. With one value, or all values equal, the
+    interval is degenerate (low == high == point): the data cannot say more, and the caller
+    reports the seed count beside it.
+    """
+    v = np.asarray(values, dtype=float)
+    if v.shape[0] == 0:
+        return (float("nan"),) * 3
+    point = float(stat(v[None, ...])[0])
+    if v.shape[0] == 1:
+        return point, point, point
+    rng = np.random.default_rng(seed)
+    boots = _resample_stat(v, stat, n_boot, rng)
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(boots, [alpha, 1.0 - alpha])
+    return point, float(min(lo, point)), float(max(hi, point))
+
+
+def bootstrap_diff_ci(
+    base: np.ndarray,
+    other: np.ndarray,
+    n_boot: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+    stat: Callable[[np.ndarray], np.ndarray] = _mean_axis1,
+) -> tuple[float, float, float]:
+    """(point, low, high) of ``stat(other) - stat(base)``, resampling each group's seeds apart.
+
+    The two groups are independent runs (different reward models or algorithms), so each is
+    resampled on its own; the interval is the percentile interval of the differences.
+    """
+    a = np.asarray(base, dtype=float)
+    b = np.asarray(other, dtype=float)
+    if a.shape[0] == 0 or b.shape[0] == 0:
+        return (float("nan"),) * 3
+    point = float(stat(b[None, ...])[0] - stat(a[None, ...])[0])
+    if a.shape[0] == 1 and b.shape[0] == 1:
+        return point, point, point
+    rng = np.random.default_rng(seed)
+    boots = _resample_stat(b, stat, n_boot, rng) - _resample_stat(a, stat, n_boot, rng)
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(boots, [alpha, 1.0 - alpha])
+    return point, float(min(lo, point)), float(max(hi, point))

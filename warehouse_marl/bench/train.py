@@ -1,0 +1,215 @@
+"""`wmarl bench train`: packed training throughput against a plain per-step DQN loop.
+
+Rows, all measured in this process on the same layout with the same hyperparameters:
+- `reference`: the loop as CleanRL's dqn.py would write it for IQL: one env, one `nn.Sequential`
+  and one Adam per robot, a numpy replay per robot, an update every `train_freq` steps;
+- `reference (rware)`: the same loop on the `rware` package's own env, as users run it today;
+- `pack of R`: `wmarl`'s trainer (`train_pack`) with R runs stepped together.
+Throughput is env-steps per second summed over runs, in steady state: updates run from the first
+timed step (learning_starts is set to the warm-up length), so the number holds for most of a run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from warehouse_marl.sim import VecWarehouse, get_layout
+
+
+def _cfg(overrides: list[str]):
+    from hydra import compose, initialize_config_module
+
+    from warehouse_marl.config import register_configs
+
+    register_configs()
+    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
+        return compose(config_name="config", overrides=overrides)
+
+
+def rware_layout_string(layout) -> str:
+    """Our layout in RWARE's string form (`x` shelf slot, `.` corridor, `g` goal)."""
+    rows = [["." if h else "x" for h in row] for row in layout.highway]
+    for x, y in layout.goals:
+        rows[y][x] = "g"
+    return "\n".join("".join(r) for r in rows)
+
+
+def reference_loop(cfg, steps: int, warmup: int, use_rware: bool = False) -> float:
+    """CleanRL-style IQL: returns env-steps/s over `steps` timed steps after `warmup` steps."""
+    a = cfg.algo
+    N = int(cfg.env.n_agents)
+    rng = np.random.default_rng(0)
+    torch.manual_seed(0)
+    if use_rware:
+        from rware.warehouse import RewardType, Warehouse
+
+        layout = get_layout(cfg.env.layout)
+        env = Warehouse(
+            3, 8, 1, N, 0, 1, N, None, int(cfg.env.max_steps), RewardType.INDIVIDUAL,
+            layout=rware_layout_string(layout),
+        )
+        obs, _ = env.reset(seed=0)
+        obs = np.stack(obs)
+
+        def step(act):
+            o, r, done, _, _ = env.step(list(act))
+            o = np.stack(o)
+            if done:
+                o = np.stack(env.reset()[0])
+            return o, np.asarray(r, dtype=np.float32), False
+    else:
+        venv = VecWarehouse(get_layout(cfg.env.layout), N, n_envs=1,
+                            max_steps=int(cfg.env.max_steps))
+        obs = venv.reset(seed=0)[0]
+
+        def step(act):
+            o, r, term, _, _ = venv.step(act[None])
+            return o[0], r[0], bool(term[0])
+
+    D = obs.shape[-1]
+    h = list(a.hidden)
+
+    def mlp():
+        return nn.Sequential(nn.Linear(D, h[0]), nn.ReLU(), nn.Linear(h[0], h[1]), nn.ReLU(),
+                             nn.Linear(h[1], 5))
+
+    q = [mlp() for _ in range(N)]
+    q_t = [mlp() for _ in range(N)]
+    for n, t in zip(q, q_t, strict=True):
+        t.load_state_dict(n.state_dict())
+    opt = [torch.optim.Adam(n.parameters(), lr=float(a.lr)) for n in q]
+    C = int(a.buffer_size)
+    buf_o = np.zeros((N, C, D), np.float32)
+    buf_o2 = np.zeros((N, C, D), np.float32)
+    buf_a = np.zeros((N, C), np.int64)
+    buf_r = np.zeros((N, C), np.float32)
+    buf_d = np.zeros(C, np.float32)
+    ptr = 0
+    t_start = None
+    for t in range(warmup + steps):
+        if t == warmup:
+            t_start = time.perf_counter()
+        eps = 0.1
+        act = np.empty(N, np.int64)
+        for i in range(N):
+            if rng.random() < eps:
+                act[i] = rng.integers(5)
+            else:
+                with torch.no_grad():
+                    act[i] = int(q[i](torch.as_tensor(obs[i], dtype=torch.float32)).argmax())
+        nobs, r, term = step(act)
+        j = ptr % C
+        buf_o[:, j], buf_o2[:, j], buf_a[:, j], buf_r[:, j], buf_d[j] = obs, nobs, act, r, term
+        ptr += 1
+        obs = nobs
+        if t >= warmup and t % int(a.train_freq) == 0:
+            idx = rng.integers(0, min(ptr, C), int(a.batch_size))
+            for i in range(N):
+                o = torch.as_tensor(buf_o[i, idx])
+                o2 = torch.as_tensor(buf_o2[i, idx])
+                with torch.no_grad():
+                    if a.double:
+                        a2 = q[i](o2).argmax(1, keepdim=True)
+                        nxt = q_t[i](o2).gather(1, a2).squeeze(1)
+                    else:
+                        nxt = q_t[i](o2).max(1).values
+                    y = torch.as_tensor(buf_r[i, idx]) + float(a.gamma) * nxt * (
+                        1 - torch.as_tensor(buf_d[idx])
+                    )
+                pred = q[i](o).gather(1, torch.as_tensor(buf_a[i, idx])[:, None]).squeeze(1)
+                loss = nn.functional.mse_loss(pred, y)
+                opt[i].zero_grad()
+                loss.backward()
+                nn.utils.clip_grad_norm_(q[i].parameters(), float(a.max_grad_norm))
+                opt[i].step()
+        if t % int(a.target_update) == 0:
+            for n, tn in zip(q, q_t, strict=True):
+                tn.load_state_dict(n.state_dict())
+    return steps / (time.perf_counter() - t_start)
+
+
+def pack_throughput(cfg_overrides: list[str], R: int, steps: int, warmup: int) -> float:
+    """`train_pack` on R runs (seeds 0..R-1, alternating the paper's four cases)."""
+    from warehouse_marl.train.loop import RunSpec, train_pack
+
+    cases = [("dqn", "sparse"), ("dqn", "dual"), ("ddqn", "sparse"), ("ddqn", "dual")]
+    T = warmup + steps
+    marks: dict[int, float] = {}
+
+    def on_step(step: int) -> None:
+        if step in (warmup, T - 1):
+            marks[step] = time.perf_counter()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        specs = []
+        for r in range(R):
+            algo, reward = cases[r % 4]
+            cfg = _cfg(
+                [
+                    f"algo={algo}", f"reward={reward}", f"seed={r}", f"results_dir={tmp}",
+                    f"train.total_steps={T}", f"algo.learning_starts={warmup}",
+                    f"train.eval_every={10 * T}", f"train.checkpoint_every={10 * T}",
+                    "train.progress=false", *cfg_overrides,
+                ]
+            )
+            specs.append(RunSpec(cfg, Path(tmp) / cfg.run))
+        train_pack(specs, progress=False, on_step=on_step)
+    return R * (T - 1 - warmup) / (marks[T - 1] - marks[warmup])
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="wmarl bench train", description=__doc__.split("\n")[0])
+    p.add_argument("--packs", default="1,20", help="pack sizes to time (default 1,20)")
+    p.add_argument("--steps", type=int, default=3000, help="timed env steps per run")
+    p.add_argument("--warmup", type=int, default=500, help="untimed steps before timing")
+    p.add_argument("--repeats", type=int, default=3, help="repeats; medians are printed")
+    p.add_argument("--no-rware", action="store_true", help="skip the rware reference row")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core)")
+    p.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env=tiny algo.batch_size=64")
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    cfg = _cfg(args.overrides)
+    packs = [int(x) for x in args.packs.split(",")]
+    rows: list[tuple[str, float]] = []
+
+    def med(fn) -> float:
+        return statistics.median(fn() for _ in range(args.repeats))
+
+    ref = med(lambda: reference_loop(cfg, args.steps, args.warmup))
+    rows.append(("reference (CleanRL-style loop, our sim)", ref))
+    if not args.no_rware:
+        try:
+            rows.append(
+                ("reference (CleanRL-style loop, rware)",
+                 med(lambda: reference_loop(cfg, args.steps, args.warmup, use_rware=True)))
+            )
+        except ImportError:
+            print("rware is not installed: skipping its row (pip install rware==2.0.0)")
+    for R in packs:
+        rows.append(
+            (f"wmarl pack of {R}",
+             med(lambda R=R: pack_throughput(args.overrides, R, args.steps, args.warmup)))
+        )
+    print(f"\n`wmarl bench train` on {cfg.env.name} ({cfg.env.n_agents} robots), "
+          f"algo defaults (batch {cfg.algo.batch_size}, train_freq {cfg.algo.train_freq}), "
+          f"torch threads {args.threads}, {platform.processor() or platform.machine()}, "
+          f"median of {args.repeats}\n")
+    print("| loop | env-steps/s (summed over runs) | x reference |")
+    print("|---|---:|---:|")
+    for name, v in rows:
+        print(f"| {name} | {v:,.0f} | {v / ref:.1f} |")
+    grid_runs, grid_steps = 20, int(cfg.train.total_steps)
+    best = max(v for name, v in rows if name.startswith("wmarl"))
+    print(f"\nprojected paper grid ({grid_runs} runs x {grid_steps:,} steps) at the best pack rate: "
+          f"{grid_runs * grid_steps / best / 60:.1f} min; at the reference rate: "
+          f"{grid_runs * grid_steps / ref / 3600:.1f} h")
+    return 0

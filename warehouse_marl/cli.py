@@ -1,0 +1,75 @@
+"""`wmarl`: one command, subcommands dispatching to Hydra (train, sweep) or argparse (the rest).
+
+    wmarl train algo=ddqn reward=dual seed=3     one run (any Hydra override)
+    wmarl sweep [seed=0,1 hydra/launcher=joblib] the paper grid, packed; Hydra multirun over packs
+    wmarl plot results/<sweep>                    figures, summary.csv/.md (and report.md)
+    wmarl bench env|train                         throughput against baselines, side by side
+    wmarl render <run_dir>                        GIF of the trained greedy policy
+    wmarl demo                                    a scripted robot team in the paper layout
+    wmarl reproduce [--demo]                      the paper grid, then plots and report.md
+"""
+
+from __future__ import annotations
+
+import sys
+
+USAGE = __doc__
+
+
+def _hydra_main(argv: list[str]) -> int:
+    """Run the Hydra app with `argv` as its command line (train and sweep share it)."""
+    from warehouse_marl.train.app import hydra_app
+
+    old = sys.argv
+    sys.argv = ["wmarl", *argv]
+    try:
+        hydra_app()
+    except SystemExit as e:  # hydra exits on --help and on config errors
+        return int(e.code or 0)
+    finally:
+        sys.argv = old
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(USAGE)
+        return 0
+    cmd, rest = argv[0], argv[1:]
+    try:
+        if cmd == "train":
+            return _hydra_main(rest)
+        if cmd == "sweep":
+            from warehouse_marl.train.app import sweep_argv
+
+            return _hydra_main(sweep_argv(rest))
+        if cmd == "plot":
+            from warehouse_marl.analysis.cli import main as plot_main
+
+            return plot_main(rest)
+        if cmd == "bench":
+            from warehouse_marl.bench import main as bench_main
+
+            return bench_main(rest)
+        if cmd == "render":
+            from warehouse_marl.train.render import main as render_main
+
+            return render_main(rest)
+        if cmd == "demo":
+            from warehouse_marl.bench.demo import main as demo_main
+
+            return demo_main(rest)
+        if cmd == "reproduce":
+            from warehouse_marl.train.reproduce import main as reproduce_main
+
+            return reproduce_main(rest)
+    except KeyboardInterrupt:
+        print("interrupted: re-run the same command to resume", file=sys.stderr)
+        return 130
+    print(f"wmarl: unknown command {cmd!r}\n{USAGE}", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

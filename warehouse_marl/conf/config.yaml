@@ -1,0 +1,33 @@
+# wmarl: one run = algo x reward x env x train, plus a seed.
+#   wmarl train algo=ddqn reward=dual seed=3
+#   wmarl sweep                    # the paper grid (sweep.grid below), packed sweep.pack_size runs a job
+defaults:
+  - base_config
+  - algo: dqn
+  - reward: dual
+  - env: paper
+  - train: paper
+  - _self_
+
+seed: 0
+name: ${train.name}          # results/<name>/<run>
+run: ${algo.name}-${reward.name}-s${seed}
+results_dir: results
+resume: true
+
+sweep:
+  # The paper's grid (section 4.5): {DQN, DDQN} x {algorithm itself, Dual Segmented Reward Model} x 5.
+  grid:
+    algo: [dqn, ddqn]
+    reward: [sparse, dual]
+    seed: [0, 1, 2, 3, 4]
+  pack_size: 20              # runs trained together in one process (1 = plain Hydra multirun)
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: ${results_dir}/${name}/_hydra/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: ${results_dir}/${name}/_hydra/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: pack${pack}
