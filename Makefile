@@ -30,6 +30,7 @@ test-slow: $(STAMP)
 
 demo: $(STAMP)
 	$(WMARL) demo
+	$(WMARL) reproduce --demo
 
 bench: $(STAMP)
 	$(WMARL) bench env

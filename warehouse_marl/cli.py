@@ -1,12 +1,12 @@
 """`wmarl`: one command, subcommands dispatching to Hydra (train, sweep) or argparse (the rest).
 
-    wmarl train algo=ddqn reward=dual seed=3     one run (any Hydra override)
-    wmarl sweep [seed=0,1 hydra/launcher=joblib] the paper grid, packed; Hydra multirun over packs
-    wmarl plot results/<sweep>                    figures, summary.csv/.md (and report.md)
-    wmarl bench env|train                         throughput against baselines, side by side
-    wmarl render <run_dir>                        GIF of the trained greedy policy
-    wmarl demo                                    a scripted robot team in the paper layout
-    wmarl reproduce [--demo]                      the paper grid, then plots and report.md
+wmarl train algo=ddqn reward=dual seed=3     one run (any Hydra override)
+wmarl sweep [seed=0,1 hydra/launcher=joblib] the paper grid, packed; Hydra multirun over packs
+wmarl plot results/<sweep>                    figures, summary.csv/.md (and report.md)
+wmarl bench env|train                         throughput against baselines, side by side
+wmarl render <run_dir>                        GIF of the trained greedy policy
+wmarl demo                                    a scripted robot team in the paper layout
+wmarl reproduce [--demo]                      the paper grid, then plots and report.md
 """
 
 from __future__ import annotations
@@ -57,11 +57,11 @@ def main(argv: list[str] | None = None) -> int:
 
             return render_main(rest)
         if cmd == "demo":
-            from warehouse_marl.bench.demo import main as demo_main
+            from warehouse_marl.demo import main as demo_main
 
             return demo_main(rest)
         if cmd == "reproduce":
-            from warehouse_marl.train.reproduce import main as reproduce_main
+            from warehouse_marl.reproduce import main as reproduce_main
 
             return reproduce_main(rest)
     except KeyboardInterrupt:

@@ -21,9 +21,13 @@ class EnvConfig:
     layout: str = MISSING
     n_agents: int = 2
     max_steps: int = 500  # RWARE's registered default episode length
-    request_queue_size: int | None = None  # None: one request per agent (RWARE's "normal" difficulty)
+    request_queue_size: int | None = (
+        None  # None: one request per agent (RWARE's "normal" difficulty)
+    )
     sensor_range: int = 1  # 71-float observations, as RWARE's default
-    sim_reward: str = "individual"  # RWARE reward the sim pays; models above it decide what agents see
+    sim_reward: str = (
+        "individual"  # RWARE reward the sim pays; models above it decide what agents see
+    )
     time_limit: str = "truncate"  # "truncate" bootstraps through the step limit; "done" is RWARE's
 
 

@@ -98,7 +98,7 @@ class Run:
         return f"seed {self.seed}" if isinstance(self.seed, int) else str(self.seed)
 
     def summed(self) -> pd.DataFrame:
-        """Per-episode totals over agents (the paper's 'sum of the reward values of Agent 1 and 2')."""
+        """Per-episode totals over agents (the paper's 'sum of the rewards of Agent 1 and 2')."""
         if not len(self.episodes):
             return pd.DataFrame(columns=["episode", "step", "task_return", "shaped_return",
                                          "deliveries"])
@@ -170,8 +170,8 @@ def _read_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
     missing = [c for c in required if c not in df.columns]
     if missing:
         raise AnalysisError(
-            f"{path}: missing column(s) {', '.join(missing)} (has {', '.join(map(str, df.columns))};"
-            f" expected {', '.join(required)})"
+            f"{path}: missing column(s) {', '.join(missing)} "
+            f"(has {', '.join(map(str, df.columns))}; expected {', '.join(required)})"
         )
     for c in required:
         df[c] = pd.to_numeric(df[c], errors="coerce")

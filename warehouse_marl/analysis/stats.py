@@ -186,7 +186,10 @@ def max_drawdown(y: np.ndarray) -> float:
 
 
 def _resample_stat(
-    values: np.ndarray, stat: Callable[[np.ndarray], np.ndarray], n_boot: int, rng: np.random.Generator
+    values: np.ndarray,
+    stat: Callable[[np.ndarray], np.ndarray],
+    n_boot: int,
+    rng: np.random.Generator,
 ) -> np.ndarray:
     """``stat`` over ``n_boot`` resamples (with replacement) of ``values``, vectorised.
 

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from warehouse_marl.analysis import stats
-from warehouse_marl.analysis.load import Run, Sweep, case_label
+from warehouse_marl.analysis.load import AnalysisError, Run, Sweep, case_label
 
 __all__ = [
     "CaseStats",
@@ -58,8 +58,8 @@ class Params:
             f"Curves: agent-summed returns per episode, trailing mean over {self.smooth} episodes "
             f"(fewer at the start), then averaged into {bin_width:,}-step bins of a grid shared by "
             "all runs (a bin holds the episodes that ended in it); min/max/mean bands only where "
-            f"every seed of the case has data. Onset: first episode-end step at which the smoothed "
-            f"agent-summed task return reaches {threshold:g} (windows must be full); a complete run "
+            "every seed of the case has data. Onset: first episode-end step at which the smoothed "
+            f"agent-summed task return reaches {threshold:g} (full windows only); a complete run "
             "without onset is a learning failure, an incomplete one is pending. Final return: mean "
             f"agent-summed task return of the episodes in the last {self.final_frac:.0%} of each "
             f"run's steps. AUC: trapezoid area under the binned task curve divided by the span it "
@@ -68,8 +68,10 @@ class Params:
             f"maximum after the onset. Early shaped return: mean agent-summed shaped return in the "
             f"first {self.early_frac:.0%} of the planned steps. Intervals: {self.level:.0%} "
             f"percentile bootstrap over seeds, {self.n_boot} resamples, RNG seed {self.seed}; "
-            "differences resample each case's seeds independently. Onset differences count runs "
-            "without onset at their last step (a lower bound on their onset)."
+            "differences resample each case's seeds independently (band-width differences over "
+            "the bins both cases cover). Resampling seeds can only narrow a min-max band, so "
+            "band-width intervals lean low. Onset differences count runs without onset at their "
+            "last step (a lower bound on their onset)."
         )
 
 
@@ -307,18 +309,28 @@ def fmt_ci(ci: CI, step: bool = False, digits: int = 3) -> str:
 
 
 def _markdown(s: Summary) -> list[str]:
-    p = s.params
     out = [f"# Summary: {s.sweep.path}", "", f"Settings. {s.describe()}", ""]
-    if s.baseline_deliveries is not None:
-        b = s.sweep.baseline or {}
-        out += [f"Scripted baseline (`baseline.json`, policy {b.get('policy', '?')}): "
-                f"{s.baseline_deliveries:.3g} deliveries per episode (all agents) over "
-                f"{b.get('episodes', '?')} episodes of {b.get('episode_length', '?')} steps.", ""]
-    lvl = f"{p.level:.0%} CI"
-    out += [
+    out += baseline_lines(s) + case_table(s) + comparison_table(s) + incomplete_lines(s)
+    return out
+
+
+def baseline_lines(s: Summary) -> list[str]:
+    if s.baseline_deliveries is None:
+        return ["No `baseline.json` in the sweep: no scripted-planner reference.", ""]
+    b = s.sweep.baseline or {}
+    return [f"Scripted baseline (`baseline.json`, policy {b.get('policy', '?')}, layout "
+            f"{b.get('layout', '?')}): {s.baseline_deliveries:.3g} deliveries per episode (all "
+            f"agents) over {b.get('episodes', '?')} episodes of {b.get('episode_length', '?')} "
+            "steps.", ""]
+
+
+def case_table(s: Summary) -> list[str]:
+    """The per-case Markdown table (summary.md and the report)."""
+    lvl = f"{s.params.level:.0%} CI"
+    out = [
         f"| case | runs (complete) | onset per seed | failures (pending) | final task return "
-        f"[{lvl}] | task AUC [{lvl}] | band width task [{lvl}] | drawdown after onset | "
-        f"early shaped return | final deliveries / ep. [{lvl}] |",
+        f"[{lvl}] | task AUC [{lvl}] | band width, task [{lvl}] | drawdown after onset | "
+        f"early shaped return | final deliveries / episode [{lvl}] |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for cs in s.cases.values():
@@ -329,16 +341,27 @@ def _markdown(s: Summary) -> list[str]:
             f"{fmt_ci(cs.band_width['task'])} | {fmt_ci(cs.drawdown, digits=2)} | "
             f"{fmt_ci(cs.early_shaped)} | {fmt_ci(cs.final_deliveries)} |"
         )
-    out.append("")
-    if s.comparisons:
-        out += [f"Differences (second case minus first, {lvl}):", "",
-                "| comparison | " + " | ".join(METRIC_NAMES.values()) + " |",
-                "|---|" + "---|" * len(METRIC_NAMES)]
-        for c in s.comparisons:
-            cells = [fmt_ci(c.metrics[m], step=(m == "onset")) for m in METRIC_NAMES]
-            out.append(f"| {c.label} | " + " | ".join(cells) + " |")
-        out.append("")
+    return out + [""]
+
+
+def comparison_table(s: Summary) -> list[str]:
+    """Differences between cases (second minus first) with their intervals."""
+    if not s.comparisons:
+        return []
+    lvl = f"{s.params.level:.0%} CI"
+    out = [f"Differences (second case minus first, {lvl}; onset in steps):", "",
+           "| comparison | " + " | ".join(METRIC_NAMES.values()) + " |",
+           "|---|" + "---|" * len(METRIC_NAMES)]
+    for c in s.comparisons:
+        cells = [fmt_ci(c.metrics[m], step=(m == "onset")) for m in METRIC_NAMES]
+        out.append(f"| {c.label} | " + " | ".join(cells) + " |")
+    return out + [""]
+
+
+def incomplete_lines(s: Summary) -> list[str]:
+    """Runs not marked done (running, crashed, no summary.json), and sweep warnings."""
     inc = [r for cs in s.cases.values() for r in cs.runs if not r.run.complete]
+    out: list[str] = []
     if inc or s.sweep.empty:
         out += ["Incomplete runs (included up to their last row):", ""]
         for r in inc:
@@ -349,6 +372,8 @@ def _markdown(s: Summary) -> list[str]:
         for run in s.sweep.empty:
             out.append(f"- `{run.name}`: status {run.status}, no episode yet (left out)")
         out.append("")
+    else:
+        out += ["All runs complete.", ""]
     for w in s.sweep.warnings:
         out.append(f"Note: {w}")
     return out
@@ -448,9 +473,12 @@ def _compare(base: CaseStats, other: CaseStats, params: Params) -> Comparison:
         b = np.array([getattr(r, attr) for r in other.runs], dtype=float)
         return stats.bootstrap_diff_ci(a[~np.isnan(a)], b[~np.isnan(b)], **kw)
 
-    fa, fb = _full_columns(base.matrix["task"]), _full_columns(other.matrix["task"])
-    bw = (stats.bootstrap_diff_ci(fa, fb, stat=_band_width_stat, **kw)
-          if fa.shape[1] and fb.shape[1] else (float("nan"),) * 3)
+    # Band widths are compared over the bins where both cases have every seed, so that a case
+    # whose runs are still going is not compared on a different stretch of training.
+    ma, mb = base.matrix["task"], other.matrix["task"]
+    both = ~np.isnan(ma).any(axis=0) & ~np.isnan(mb).any(axis=0)
+    bw = (stats.bootstrap_diff_ci(ma[:, both], mb[:, both], stat=_band_width_stat, **kw)
+          if both.any() else (float("nan"),) * 3)
     return Comparison(base=base, other=other, metrics={
         "final_task": diff("final_task"),
         "onset": diff("onset_or_last"),
@@ -466,9 +494,11 @@ def summarise(sweep: Sweep, params: Params | None = None) -> Summary:
     """Compute every curve and number of the analysis from a loaded sweep."""
     params = params or Params()
     if params.smooth < 1:
-        raise ValueError(f"--smooth must be >= 1 episode, got {params.smooth}")
+        raise AnalysisError(f"smoothing window must be >= 1 episode, got {params.smooth}")
     threshold = _threshold(sweep, params)
     max_step = max(r.last_step for r in sweep.runs)
+    if max_step <= 0:
+        raise AnalysisError(f"{sweep.path}: every episode row has step <= 0; nothing to plot")
     max_len = 1
     for r in sweep.runs:
         if "length" in r.episodes.columns:

@@ -54,7 +54,16 @@ def reference_loop(cfg, steps: int, warmup: int, use_rware: bool = False) -> flo
 
         layout = get_layout(cfg.env.layout)
         env = Warehouse(
-            3, 8, 1, N, 0, 1, N, None, int(cfg.env.max_steps), RewardType.INDIVIDUAL,
+            3,
+            8,
+            1,
+            N,
+            0,
+            1,
+            N,
+            None,
+            int(cfg.env.max_steps),
+            RewardType.INDIVIDUAL,
             layout=rware_layout_string(layout),
         )
         obs, _ = env.reset(seed=0)
@@ -67,8 +76,9 @@ def reference_loop(cfg, steps: int, warmup: int, use_rware: bool = False) -> flo
                 o = np.stack(env.reset()[0])
             return o, np.asarray(r, dtype=np.float32), False
     else:
-        venv = VecWarehouse(get_layout(cfg.env.layout), N, n_envs=1,
-                            max_steps=int(cfg.env.max_steps))
+        venv = VecWarehouse(
+            get_layout(cfg.env.layout), N, n_envs=1, max_steps=int(cfg.env.max_steps)
+        )
         obs = venv.reset(seed=0)[0]
 
         def step(act):
@@ -79,8 +89,9 @@ def reference_loop(cfg, steps: int, warmup: int, use_rware: bool = False) -> flo
     h = list(a.hidden)
 
     def mlp():
-        return nn.Sequential(nn.Linear(D, h[0]), nn.ReLU(), nn.Linear(h[0], h[1]), nn.ReLU(),
-                             nn.Linear(h[1], 5))
+        return nn.Sequential(
+            nn.Linear(D, h[0]), nn.ReLU(), nn.Linear(h[0], h[1]), nn.ReLU(), nn.Linear(h[1], 5)
+        )
 
     q = [mlp() for _ in range(N)]
     q_t = [mlp() for _ in range(N)]
@@ -155,10 +166,16 @@ def pack_throughput(cfg_overrides: list[str], R: int, steps: int, warmup: int) -
             algo, reward = cases[r % 4]
             cfg = _cfg(
                 [
-                    f"algo={algo}", f"reward={reward}", f"seed={r}", f"results_dir={tmp}",
-                    f"train.total_steps={T}", f"algo.learning_starts={warmup}",
-                    f"train.eval_every={10 * T}", f"train.checkpoint_every={10 * T}",
-                    "train.progress=false", *cfg_overrides,
+                    f"algo={algo}",
+                    f"reward={reward}",
+                    f"seed={r}",
+                    f"results_dir={tmp}",
+                    f"train.total_steps={T}",
+                    f"algo.learning_starts={warmup}",
+                    f"train.eval_every={10 * T}",
+                    f"train.checkpoint_every={10 * T}",
+                    "train.progress=false",
+                    *cfg_overrides,
                 ]
             )
             specs.append(RunSpec(cfg, Path(tmp) / cfg.run))
@@ -189,27 +206,35 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_rware:
         try:
             rows.append(
-                ("reference (CleanRL-style loop, rware)",
-                 med(lambda: reference_loop(cfg, args.steps, args.warmup, use_rware=True)))
+                (
+                    "reference (CleanRL-style loop, rware)",
+                    med(lambda: reference_loop(cfg, args.steps, args.warmup, use_rware=True)),
+                )
             )
         except ImportError:
             print("rware is not installed: skipping its row (pip install rware==2.0.0)")
     for R in packs:
         rows.append(
-            (f"wmarl pack of {R}",
-             med(lambda R=R: pack_throughput(args.overrides, R, args.steps, args.warmup)))
+            (
+                f"wmarl pack of {R}",
+                med(lambda R=R: pack_throughput(args.overrides, R, args.steps, args.warmup)),
+            )
         )
-    print(f"\n`wmarl bench train` on {cfg.env.name} ({cfg.env.n_agents} robots), "
-          f"algo defaults (batch {cfg.algo.batch_size}, train_freq {cfg.algo.train_freq}), "
-          f"torch threads {args.threads}, {platform.processor() or platform.machine()}, "
-          f"median of {args.repeats}\n")
+    print(
+        f"\n`wmarl bench train` on {cfg.env.name} ({cfg.env.n_agents} robots), "
+        f"algo defaults (batch {cfg.algo.batch_size}, train_freq {cfg.algo.train_freq}), "
+        f"torch threads {args.threads}, {platform.processor() or platform.machine()}, "
+        f"median of {args.repeats}\n"
+    )
     print("| loop | env-steps/s (summed over runs) | x reference |")
     print("|---|---:|---:|")
     for name, v in rows:
         print(f"| {name} | {v:,.0f} | {v / ref:.1f} |")
     grid_runs, grid_steps = 20, int(cfg.train.total_steps)
     best = max(v for name, v in rows if name.startswith("wmarl"))
-    print(f"\nprojected paper grid ({grid_runs} runs x {grid_steps:,} steps) at the best pack rate: "
-          f"{grid_runs * grid_steps / best / 60:.1f} min; at the reference rate: "
-          f"{grid_runs * grid_steps / ref / 3600:.1f} h")
+    print(
+        f"\nprojected paper grid ({grid_runs} runs x {grid_steps:,} steps) at the best pack rate: "
+        f"{grid_runs * grid_steps / best / 60:.1f} min; at the reference rate: "
+        f"{grid_runs * grid_steps / ref / 3600:.1f} h"
+    )
     return 0

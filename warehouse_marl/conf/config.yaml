@@ -7,6 +7,7 @@ defaults:
   - reward: dual
   - env: paper
   - train: paper
+  - override hydra/job_logging: stdout
   - _self_
 
 seed: 0
@@ -26,8 +27,10 @@ sweep:
 hydra:
   job:
     chdir: false
+  # a run writes its own resolved config.yaml; Hydra's output dir would only duplicate it
+  output_subdir: null
   run:
-    dir: ${results_dir}/${name}/_hydra/${now:%Y-%m-%d_%H-%M-%S}
+    dir: .
   sweep:
     dir: ${results_dir}/${name}/_hydra/${now:%Y-%m-%d_%H-%M-%S}
     subdir: pack${pack}

@@ -42,7 +42,7 @@ RELATIONSHIPS: tuple[str, ...] = ("individual", "cooperative", "mixed")
 DECAYS: tuple[str, ...] = ("none", "rm1", "both")
 SWITCHES: tuple[str, ...] = ("first_completion", "half_episode", "half_training")
 
-# Float slack for table sums such as 0.3 + 0.3 + 0.3 + 0.1 (not a clamp: anything past it is refused).
+# Float slack for sums such as 0.3 + 0.3 + 0.3 + 0.1 (not a clamp: anything past it is refused).
 _SUM_TOL = 1e-9
 
 # Our reconstruction of Figure 11 (see the module docstring).

@@ -16,16 +16,17 @@ robot keeps its free path and waits. Robots that stay blocked take a few seeded 
 from __future__ import annotations
 
 from collections import deque
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .core import VecWarehouse
+from .core import FORWARD, LEFT, NOOP, RIGHT, TOGGLE_LOAD, VecWarehouse
 
-# Actions and directions (RWARE's enum values; repeated here so the planner does not depend on
-# names the core might export differently).
-NOOP, FORWARD, LEFT, RIGHT, TOGGLE_LOAD = 0, 1, 2, 3, 4
+if TYPE_CHECKING:  # pragma: no cover
+    from .layout import Layout
+
+__all__ = ["BFSPlanner", "planner_deliveries"]
+
 _DX = (0, 0, -1, 1)  # UP, DOWN, LEFT, RIGHT
 _DY = (-1, 1, 0, 0)
 # RWARE turns along [UP, RIGHT, DOWN, LEFT]: RIGHT is clockwise.
@@ -64,11 +65,8 @@ class BFSPlanner:
         self.lookahead = int(lookahead)
         self.height = int(env.height)
         self.width = int(env.width)
-        highway = np.asarray(_layout_highway(env), dtype=bool)
-        self._highway_flat = highway.reshape(-1)
-        goals = _env_goals(env)
-        self._goal_cells = tuple(sorted({int(y) * self.width + int(x) for x, y in goals}))
-        self._goal_set = frozenset(self._goal_cells)
+        self._highway_flat = np.asarray(env.layout.highway, dtype=bool).reshape(-1)
+        self._goal_cells = tuple(sorted({int(y) * self.width + int(x) for x, y in env.goals}))
         n_cells = self.height * self.width
         fwd = [[-1] * 4 for _ in range(n_cells)]
         for c in range(n_cells):
@@ -78,6 +76,18 @@ class BFSPlanner:
                 if 0 <= nx < self.width and 0 <= ny < self.height:
                     fwd[c][d] = ny * self.width + nx
         self._fwd = fwd
+        # Reverse-search tables per state `cell * 4 + dir`: the states one step before it.
+        back = (1, 0, 3, 2)  # opposite direction
+        self._turn_pred = [
+            (c * 4 + _TURN_LEFT[d], c * 4 + _TURN_RIGHT[d])
+            for c in range(n_cells)
+            for d in range(4)
+        ]
+        self._fwd_pred = [
+            -1 if fwd[c][back[d]] < 0 else fwd[c][back[d]] * 4 + d
+            for c in range(n_cells)
+            for d in range(4)
+        ]
         self._cache: dict[tuple, list[int]] = {}
         b, n = int(env.n_envs), int(env.n_agents)
         self._claim_shelf = np.full((b, n), -1, dtype=np.int64)
@@ -117,17 +127,18 @@ class BFSPlanner:
         self._last_steps = steps.astype(np.int64).copy()
         actions = np.zeros((b, n), dtype=np.int64)
         for e in range(b):
-            actions[e] = self._act_env(e, ax[e], ay[e], ad[e], carried[e], sx[e], sy[e], requests[e])
+            actions[e] = self._act_env(
+                e, ax[e], ay[e], ad[e], carried[e], sx[e], sy[e], requests[e]
+            )
         self._last_action = actions.copy()
         self._last_state = np.stack([ax, ay, ad], axis=-1).astype(np.int64)
         return actions
 
     def distance(self, x: int, y: int, d: int, tx: int, ty: int, loaded: bool = False) -> int:
         """BFS steps from state (x, y, d) to cell (tx, ty) in env 0 ignoring robots (for tests)."""
-        blocked = self._static_shelf_mask(
-            0, np.asarray(self.env.carried)[0], self.env.shelf_x[0], self.env.shelf_y[0]
-        )
-        dmap = self._dist_map((ty * self.width + tx,), blocked if loaded else None)
+        env = self.env
+        mask = self._static_shelf_mask(env.carried[0], env.shelf_x[0], env.shelf_y[0])
+        dmap = self._dist_map((ty * self.width + tx,), mask if loaded else None)
         return dmap[(y * self.width + x) * 4 + d]
 
     # ---------------------------------------------------------------- per env
@@ -140,7 +151,7 @@ class BFSPlanner:
         req = [int(r) for r in requests if r >= 0]
         req_set = set(req)
         carried_set = {int(c) for c in carried if c >= 0}
-        static_mask = self._static_shelf_mask(e, carried, sx, sy)
+        static_mask = self._static_shelf_mask(carried, sx, sy)
         static_bytes = static_mask.tobytes()
         # Update the blocked counters: a FORWARD that did not move the robot.
         for i in range(n):
@@ -168,13 +179,14 @@ class BFSPlanner:
                     claims[i] = -1
         # Assign unclaimed requested shelves to free unloaded robots, nearest pair first.
         free_robots = [i for i in range(n) if carried[i] < 0 and claims[i] < 0]
-        open_shelves = [s for s in req if s not in carried_set and s not in set(claims.tolist())]
+        claimed = set(claims.tolist())
+        open_shelves = [s for s in req if s not in carried_set and s not in claimed]
         if free_robots and open_shelves:
             pairs = []
             for i in free_robots:
                 s_idx = (int(cells[i]) * 4) + int(ad[i])
                 for s in open_shelves:
-                    dist = self._dist_map((int(shelf_cells[s]),), None)[s_idx]
+                    dist = self._dist_map((int(shelf_cells[s]),))[s_idx]
                     if dist < _UNREACHABLE:
                         pairs.append((dist, i, s))
             pairs.sort()
@@ -199,8 +211,8 @@ class BFSPlanner:
     ) -> int:
         cell, d = int(cells[i]), int(ad[i])
         loaded = carried[i] >= 0
-        blocked_key: bytes | None = static_bytes if loaded else None
         blocked = static_mask if loaded else None
+        blocked_key = static_bytes if loaded else None
         if loaded and int(carried[i]) in req_set:
             targets = self._goal_cells  # deliver: any goal, nearest wins
             finish = None  # delivery happens on arrival
@@ -210,7 +222,7 @@ class BFSPlanner:
                 slot = self._choose_slot(e, i, cell, d, cells, static_mask, static_bytes)
                 self._claim_slot[e, i] = slot
             if slot < 0:
-                return self._random_move(e, i)
+                return self._random_move()
             targets = (slot,)
             finish = TOGGLE_LOAD
         elif self._claim_shelf[e, i] >= 0:
@@ -224,7 +236,7 @@ class BFSPlanner:
             if not targets:
                 return NOOP
             finish = NOOP
-        dmap = self._dist_map(targets, blocked_key, blocked)
+        dmap = self._dist_map(targets, blocked, blocked_key)
         s = cell * 4 + d
         if dmap[s] == 0:
             return NOOP if finish is None else finish
@@ -235,7 +247,7 @@ class BFSPlanner:
             # Blocked for long: random move, then start counting again with a fresh limit.
             self._stuck[e, i] = 0
             self._limit[e, i] = self.rng.integers(self.patience, 2 * self.patience + 1)
-            return self._random_move(e, i)
+            return self._random_move()
         if stuck >= limit:
             # Commit to avoiding robots for a while, so that the robot does not turn back into
             # the jam as soon as its free path looks shorter again.
@@ -244,7 +256,10 @@ class BFSPlanner:
         if avoiding:
             self._avoid[e, i] -= 1
         if others and (avoiding or self._robot_ahead(dmap, s, set(others))):
-            mask = np.zeros(self.height * self.width, dtype=bool) if blocked is None else blocked.copy()
+            if blocked is None:
+                mask = np.zeros(self.height * self.width, dtype=bool)
+            else:
+                mask = blocked.copy()
             mask[others] = True
             mask[list(targets)] = False
             rmap = self._search(targets, mask)
@@ -252,7 +267,7 @@ class BFSPlanner:
             if rmap[s] < _UNREACHABLE and rmap[s] <= dmap[s] + margin:
                 dmap = rmap
         if dmap[s] >= _UNREACHABLE:
-            return self._random_move(e, i)
+            return self._random_move()
         return self._greedy(dmap, cell, d)
 
     # ------------------------------------------------------------- task bits
@@ -273,8 +288,10 @@ class BFSPlanner:
         y, x = divmod(cell, w)
         free.sort(key=lambda c: abs(c // w - y) + abs(c % w - x))
         best, best_d = -1, _UNREACHABLE
-        for c in free[:4]:
-            dist = self._dist_map((c,), static_bytes, static_mask)[cell * 4 + d]
+        for k, c in enumerate(free):
+            if k >= 4 and best >= 0:
+                break  # the few nearest by Manhattan distance are enough
+            dist = self._dist_map((c,), static_mask, static_bytes)[cell * 4 + d]
             if dist < best_d:
                 best, best_d = c, dist
         return best
@@ -288,7 +305,7 @@ class BFSPlanner:
         cells = np.asarray(self.env.agent_y[e]) * self.width + np.asarray(self.env.agent_x[e])
         return not bool(np.any((cells == c) & (np.asarray(self.env.carried[e]) >= 0)))
 
-    def _static_shelf_mask(self, e, carried, sx, sy) -> np.ndarray:
+    def _static_shelf_mask(self, carried, sx, sy) -> np.ndarray:
         """Cells holding a shelf that no robot carries (obstacles for loaded robots)."""
         mask = np.zeros(self.height * self.width, dtype=bool)
         keep = np.ones(len(sx), dtype=bool)
@@ -297,7 +314,8 @@ class BFSPlanner:
         mask[(np.asarray(sy)[keep] * self.width + np.asarray(sx)[keep]).astype(np.int64)] = True
         return mask
 
-    def _random_move(self, e: int, i: int) -> int:
+    def _random_move(self) -> int:
+        """A seeded random move (no TOGGLE_LOAD) to shake a robot out of a jam."""
         return int(self.rng.choice((NOOP, FORWARD, LEFT, RIGHT), p=(0.1, 0.5, 0.2, 0.2)))
 
     # ---------------------------------------------------------------- search
@@ -338,80 +356,62 @@ class BFSPlanner:
         return False
 
     def _dist_map(
-        self, targets: tuple[int, ...], key: bytes | None, mask: np.ndarray | None = None
+        self, targets: tuple[int, ...], mask: np.ndarray | None = None, key: bytes | None = None
     ) -> list[int]:
-        """Cached distance map to `targets`; `key` identifies the obstacle `mask` (None: no walls)."""
+        """Cached distance map to `targets` around obstacle `mask` (`key`: its bytes, if known)."""
+        if mask is not None and key is None:
+            key = mask.tobytes()
         ck = (targets, key)
         dmap = self._cache.get(ck)
         if dmap is None:
             if len(self._cache) >= _MAX_CACHE:
                 self._cache.clear()
-            if key is not None and mask is None:
-                mask = np.frombuffer(key, dtype=bool)
             dmap = self._search(targets, mask)
             self._cache[ck] = dmap
         return dmap
 
     def _search(self, targets: tuple[int, ...], blocked: np.ndarray | None) -> list[int]:
         """Reverse BFS: steps from every (cell, dir) state to the nearest target cell."""
-        n_states = self.height * self.width * 4
-        dist = [_UNREACHABLE] * n_states
-        free = None if blocked is None else (~blocked).tolist()
-        fwd = self._fwd
+        dist = [_UNREACHABLE] * (self.height * self.width * 4)
+        # free[state]: the state's cell may be driven through (no obstacles: all True).
+        free = [True] * len(dist) if blocked is None else np.repeat(~blocked, 4).tolist()
+        turn_pred, fwd_pred = self._turn_pred, self._fwd_pred
         q: deque[int] = deque()
         for t in targets:
             for d in range(4):
                 dist[t * 4 + d] = 0
                 q.append(t * 4 + d)
-        back = (1, 0, 3, 2)  # opposite direction
         while q:
             s = q.popleft()
             k = dist[s] + 1
-            cell, d = divmod(s, 4)
-            # A turn into direction d came from its left or right neighbour direction.
-            for p in (cell * 4 + _TURN_LEFT[d], cell * 4 + _TURN_RIGHT[d]):
-                if dist[p] > k:
-                    dist[p] = k
-                    q.append(p)
-            # FORWARD in direction d into `cell` came from the cell behind it.
-            v = fwd[cell][back[d]]
-            if v >= 0 and (free is None or free[v]):
-                p = v * 4 + d
-                if dist[p] > k:
-                    dist[p] = k
-                    q.append(p)
+            # A turn into this direction came from its left or right neighbour direction.
+            a, b = turn_pred[s]
+            if dist[a] > k:
+                dist[a] = k
+                q.append(a)
+            if dist[b] > k:
+                dist[b] = k
+                q.append(b)
+            # FORWARD into this cell came from the cell behind it, facing the same way.
+            p = fwd_pred[s]
+            if p >= 0 and free[p] and dist[p] > k:
+                dist[p] = k
+                q.append(p)
         return dist
 
 
-def _layout_highway(env: VecWarehouse) -> np.ndarray:
-    layout = getattr(env, "layout", None)
-    hw = getattr(layout, "highway", None)
-    if hw is None:
-        hw = getattr(env, "highway")
-    return np.asarray(hw, dtype=bool)
-
-
-def _env_goals(env: VecWarehouse) -> list[tuple[int, int]]:
-    goals = getattr(env, "goals", None)
-    if goals is None:
-        goals = env.layout.goals
-    return [(int(g[0]), int(g[1])) for g in np.asarray(goals).reshape(-1, 2)]
-
-
 def planner_deliveries(
-    layout: str = "paper",
+    layout: str | Layout = "paper",
     n_agents: int = 2,
     episodes: int = 5,
     seed: int = 0,
     max_steps: int = 500,
-    **env_kwargs,
+    **env_kwargs: Any,
 ) -> float:
     """Mean deliveries per episode (all agents summed) of the BFS planner: the analysis baseline.
 
     The episodes run side by side as `episodes` envs of one `VecWarehouse`, seeded from `seed`.
     """
-    from .core import VecWarehouse
-
     env = VecWarehouse(
         layout, n_agents, n_envs=episodes, max_steps=max_steps, autoreset=False, **env_kwargs
     )

@@ -1,9 +1,9 @@
 """Headless rendering of a `VecWarehouse` env to RGB arrays and GIFs (PIL drawing, no display).
 
 Why not RWARE's pyglet viewer: training and CI machines have no display, and the analysis wants
-episode GIFs. The picture follows RWARE's conventions: shelves teal, requested shelves red, goals dark
-grey, robots as circles with a heading wedge; a loaded robot is drawn on top of the shelf it carries
-and with a dark outline, so load state and the carried shelf's request status both show.
+episode GIFs. The picture follows RWARE's conventions: shelves teal, requested shelves red, goals
+dark grey, robots as circles with a heading wedge; a loaded robot is drawn on top of the shelf it
+carries and with a dark outline, so load state and the carried shelf's request status both show.
 """
 
 from __future__ import annotations

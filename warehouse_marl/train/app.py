@@ -15,6 +15,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from warehouse_marl.config import register_configs
+from warehouse_marl.train.results import ResultsError, check_writable
 from warehouse_marl.train.sweep import SweepError, expand_grid, make_packs, split_cli_overrides
 
 register_configs()
@@ -52,9 +53,7 @@ def hydra_app(cfg: DictConfig) -> None:
         else:
             base = _job_overrides()
             cfgs = [_compose([*base, *m]) for m in _pack_members(cfg)]
-        specs = [
-            RunSpec(c, Path(c.results_dir) / c.name / c.run) for c in cfgs
-        ]
+        specs = [RunSpec(c, Path(c.results_dir) / c.name / c.run) for c in cfgs]
         train_pack(specs)
     except USER_ERRORS as e:
         print(f"wmarl: error: {e}", file=sys.stderr)
@@ -76,7 +75,8 @@ def sweep_argv(argv: list[str]) -> list[str]:
         rest, grid = split_cli_overrides(overrides, grid)
         try:
             packs = make_packs(expand_grid(grid), int(cfg.sweep.pack_size))
-        except SweepError as e:
+            check_writable(Path(cfg.results_dir) / cfg.name)
+        except (SweepError, ResultsError) as e:
             print(f"wmarl: error: {e}", file=sys.stderr)
             raise SystemExit(2) from None
     axes = ",".join(f"{k}:[{','.join(str(v) for v in vals)}]" for k, vals in grid.items())

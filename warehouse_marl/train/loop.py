@@ -21,8 +21,8 @@ import copy
 import dataclasses
 import math
 import time
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -100,8 +100,8 @@ def check_pack(cfgs: list[DictConfig]) -> None:
         bad = [k for k in PACK_KEYS if _get(c, k) != _get(first, k)]
         if bad:
             raise ValueError(
-                f"runs {first.run!r} and {c.run!r} cannot be packed: they differ in {', '.join(bad)}"
-                " (a pack shares one layout, network shape and schedule)"
+                f"runs {first.run!r} and {c.run!r} cannot be packed: they differ in "
+                f"{', '.join(bad)} (a pack shares one layout, network shape and schedule)"
             )
     runs = [c.run for c in cfgs]
     if len(set(runs)) != len(runs):
@@ -124,7 +124,6 @@ class _Run:
     replay_rng: np.random.Generator
     env_seed: int
     eval_seed: int
-    net_seeds: list[int]
     episode: int = 0
     wall_s: float = 0.0
 
@@ -138,11 +137,13 @@ def _start_step(spec: RunSpec) -> tuple[int, dict | None]:
     old = OmegaConf.load(cfg_path)
     if _comparable(old) != _comparable(spec.cfg):
         raise ResultsError(
-            f"{spec.run_dir} holds a run with a different config; use another name= (results/<name>)"
-            " or remove that directory"
+            f"{spec.run_dir} holds a run with a different config; use another name="
+            " (results/<name>) or remove that directory"
         )
     if not spec.cfg.resume:
-        raise ResultsError(f"{spec.run_dir} exists and resume=false: remove it or use another name=")
+        raise ResultsError(
+            f"{spec.run_dir} exists and resume=false: remove it or use another name="
+        )
     if not ckpt_path.exists():
         return 0, None
     try:
@@ -197,17 +198,9 @@ def _train_lockstep(
         raise ValueError("train.device=cuda but no CUDA device is available; use train.device=cpu")
     R = len(specs)
     env_cfg = cfg0.env
-    layout = get_layout(env_cfg.layout)
     N = int(env_cfg.n_agents)
-    sim_kwargs = dict(
-        request_queue_size=env_cfg.request_queue_size,
-        max_steps=int(env_cfg.max_steps),
-        sensor_range=int(env_cfg.sensor_range),
-        reward_type=env_cfg.sim_reward,
-        time_limit=env_cfg.time_limit,
-    )
-    env = VecWarehouse(layout, N, n_envs=R, **sim_kwargs)
-    eval_env = VecWarehouse(layout, N, n_envs=R, **sim_kwargs)
+    env = make_sim(env_cfg, R)
+    eval_env = make_sim(env_cfg, R)
     T = int(cfg0.train.total_steps)
     a = cfg0.algo
     total_episodes = math.ceil(T / int(env_cfg.max_steps))
@@ -215,8 +208,7 @@ def _train_lockstep(
     # --- per-run pieces ------------------------------------------------------------------------
     runs: list[_Run] = []
     for r, s in enumerate(specs):
-        env_seed, net_seed, act_seed, replay_seed, eval_seed = _seeds(int(s.cfg.seed), 5)
-        n_nets = 1 if a.share_params else N
+        env_seed, _net_seed, act_seed, replay_seed, eval_seed = _seeds(int(s.cfg.seed), 5)
         runs.append(
             _Run(
                 spec=s,
@@ -227,7 +219,6 @@ def _train_lockstep(
                 replay_rng=np.random.default_rng(replay_seed),
                 env_seed=env_seed,
                 eval_seed=eval_seed,
-                net_seeds=_seeds(net_seed, n_nets),
             )
         )
 
@@ -241,23 +232,8 @@ def _train_lockstep(
         for idx in groups.values()
     ]
 
-    learner = BatchedDQN(
-        n_runs=R,
-        n_agents=N,
-        obs_dim=env.obs_dim,
-        n_actions=env.n_actions,
-        hidden=list(a.hidden),
-        seeds=[s for run in runs for s in run.net_seeds],
-        lr=float(a.lr),
-        gamma=[float(s.cfg.algo.gamma) for s in specs],
-        double=[bool(s.cfg.algo.double) for s in specs],
-        loss=str(a.loss),
-        max_grad_norm=float(a.max_grad_norm),
-        tau=float(a.tau),
-        share_params=bool(a.share_params),
-        device=device,
-    )
-    replay = BatchedReplay(R, int(a.buffer_size), N, env.obs_dim)
+    learner = make_learner([s.cfg for s in specs], env, device)
+    replay = BatchedReplay(R, int(a.buffer_size), N, env.obs_dim, device=device)
 
     # --- start or resume ------------------------------------------------------------------------
     ckpts = [c for _, c in group]
@@ -268,7 +244,7 @@ def _train_lockstep(
     ep_deliv = np.zeros((R, N), dtype=np.int64)
     ep_compl = np.zeros((R, N), dtype=np.int64)
     ep_len = np.zeros(R, dtype=np.int64)
-    K = learner.n_networks
+    K = learner.K
     loss_sum = np.zeros(K)
     q_sum = np.zeros(K)
     n_upd = np.zeros(R, dtype=np.int64)
@@ -278,7 +254,7 @@ def _train_lockstep(
             ep_shaped[run.r], ep_task[run.r] = ckpt["ep_shaped"], ckpt["ep_task"]
             ep_deliv[run.r], ep_compl[run.r] = ckpt["ep_deliv"], ckpt["ep_compl"]
             ep_len[run.r] = ckpt["ep_len"]
-            ks = learner.network_slice(run.r)
+            ks = _nets(learner, run.r)
             loss_sum[ks], q_sum[ks], n_upd[run.r] = ckpt["loss_sum"], ckpt["q_sum"], ckpt["n_upd"]
         obs = env.observe()
     for run, ckpt in zip(runs, ckpts, strict=True):
@@ -316,9 +292,9 @@ def _train_lockstep(
 
         if step > int(a.learning_starts) and step % int(a.train_freq) == 0:
             batch = replay.sample(int(a.batch_size), [run.replay_rng for run in runs])
-            loss, q_mean = learner.update(batch)
-            loss_sum += loss
-            q_sum += q_mean
+            stats = learner.update(batch)
+            loss_sum += stats.loss.cpu().numpy()
+            q_sum += stats.q_mean.cpu().numpy()
             n_upd += 1
         if step % int(a.target_update) == 0:
             learner.sync_target()
@@ -330,7 +306,7 @@ def _train_lockstep(
             for run in runs:
                 if not done[run.r]:
                     continue
-                r, ks = run.r, learner.network_slice(run.r)
+                r, ks = run.r, _nets(learner, run.r)
                 rows = []
                 for i in range(N):
                     k = ks.start + (0 if a.share_params else i)
@@ -368,13 +344,21 @@ def _train_lockstep(
             t0 = time.perf_counter()
             for run in runs:
                 _checkpoint(
-                    run, step, step == T, env, learner, replay, reward_groups,
+                    run,
+                    step,
+                    step == T,
+                    env,
+                    learner,
+                    replay,
+                    reward_groups,
                     dict(
-                        ep_shaped=ep_shaped[run.r].copy(), ep_task=ep_task[run.r].copy(),
-                        ep_deliv=ep_deliv[run.r].copy(), ep_compl=ep_compl[run.r].copy(),
+                        ep_shaped=ep_shaped[run.r].copy(),
+                        ep_task=ep_task[run.r].copy(),
+                        ep_deliv=ep_deliv[run.r].copy(),
+                        ep_compl=ep_compl[run.r].copy(),
                         ep_len=int(ep_len[run.r]),
-                        loss_sum=loss_sum[learner.network_slice(run.r)].copy(),
-                        q_sum=q_sum[learner.network_slice(run.r)].copy(),
+                        loss_sum=loss_sum[_nets(learner, run.r)].copy(),
+                        q_sum=q_sum[_nets(learner, run.r)].copy(),
                         n_upd=int(n_upd[run.r]),
                     ),
                 )
@@ -390,6 +374,48 @@ def _train_lockstep(
         run.eval_csv.close()
         out.append(_summary(run, "done", T))
     return out
+
+
+def make_sim(env_cfg: DictConfig, n_envs: int, autoreset: bool = True) -> VecWarehouse:
+    """The vectorised simulator for an `env` config group (one env per run)."""
+    return VecWarehouse(
+        get_layout(env_cfg.layout),
+        int(env_cfg.n_agents),
+        n_envs=n_envs,
+        request_queue_size=env_cfg.request_queue_size,
+        max_steps=int(env_cfg.max_steps),
+        sensor_range=int(env_cfg.sensor_range),
+        reward_type=env_cfg.sim_reward,
+        time_limit=env_cfg.time_limit,
+        autoreset=autoreset,
+    )
+
+
+def make_learner(cfgs: list[DictConfig], env: VecWarehouse, device: torch.device) -> BatchedDQN:
+    """The pack's stacked learner: network seeds from each run's seed, per-run gamma and flag."""
+    a = cfgs[0].algo
+    return BatchedDQN(
+        len(cfgs),
+        env.n_agents,
+        env.obs_dim,
+        env.n_actions,
+        seeds=[_seeds(int(c.seed), 5)[1] for c in cfgs],
+        hidden=list(a.hidden),
+        lr=float(a.lr),
+        gamma=[float(c.algo.gamma) for c in cfgs],
+        double=[bool(c.algo.double) for c in cfgs],
+        loss=str(a.loss),
+        max_grad_norm=float(a.max_grad_norm),
+        tau=float(a.tau),
+        share_params=bool(a.share_params),
+        device=device,
+    )
+
+
+def _nets(learner: BatchedDQN, r: int) -> slice:
+    """Rows of run r's networks in the stacked buffers."""
+    n = learner.nets_per_run
+    return slice(r * n, (r + 1) * n)
 
 
 def _progress_bar(total: int, initial: int, progress: bool | None, cfg: DictConfig, R: int):
@@ -433,7 +459,7 @@ def _evaluate(runs, eval_env, learner, reward_groups, cfg, step, N) -> None:
     deliv = np.zeros((R, N))
     finished = np.zeros(R, dtype=np.int64)
     while (finished < n_ep).any():
-        actions = learner.greedy(obs)
+        actions = learner.act(obs)
         obs, sim_r, _, _, info = eval_env.step(actions)
         live = (finished < n_ep)[:, None]
         for idx, m in models:
@@ -480,8 +506,8 @@ def _checkpoint(run, step, done, env, learner, replay, reward_groups, counters) 
         "done": done,
         "episode": run.episode,
         "wall_s": run.wall_s,
-        "learner": learner.run_state_dict(run.r),
-        "replay": replay.run_state_dict(run.r),
+        "learner": learner.state_dict(runs=[run.r]),
+        "replay": replay.state_dict(runs=[run.r]),
         "reward": model.env_state_dict(j),
         "env": env.state_dict(run.r),
         "env_rng": env.get_rng_state()[run.r],
@@ -498,8 +524,8 @@ def _checkpoint(run, step, done, env, learner, replay, reward_groups, counters) 
 def _restore(run, ckpt, env, learner, replay, reward_groups) -> None:
     model, j = _group_of(run.r, reward_groups)
     try:
-        learner.load_run_state_dict(run.r, ckpt["learner"])
-        replay.load_run_state_dict(run.r, ckpt["replay"])
+        learner.load_state_dict(ckpt["learner"], runs=[run.r])
+        replay.load_state_dict(ckpt["replay"], runs=[run.r])
         model.load_env_state_dict(j, ckpt["reward"])
         env.load_state_dict(ckpt["env"], run.r)
         rng_state = env.get_rng_state()

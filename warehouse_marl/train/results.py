@@ -1,9 +1,9 @@
 """Run directories: resolved config, tidy CSVs, summary and checkpoints, all written safely.
 
 Two rules keep results whole when a run is killed at any instant:
-- files that are rewritten (config, summary, checkpoint) go to a temporary file in the same directory,
-  are fsync'd, then `os.replace`d over the old one, so a reader sees the old or the new file, never
-  half of one;
+- files that are rewritten (config, summary, checkpoint) go to a temporary file in the same
+  directory, are fsync'd, then `os.replace`d over the old one, so a reader sees the old or the
+  new file, never half of one;
 - CSVs are append-only, one `write` per episode, and every checkpoint records their byte lengths.
   Resuming truncates each CSV back to the length recorded with the checkpoint, so rows written after
   it (which the resumed run will write again, identically) are neither lost nor duplicated.
@@ -86,7 +86,7 @@ class CsvLog:
         self._f: io.TextIOWrapper | None = None
 
     def open(self, truncate_to: int | None) -> None:
-        """Open for appending; `truncate_to` = byte length recorded by the checkpoint (None: fresh)."""
+        """Open for appending; `truncate_to`: byte length recorded by the checkpoint (None: new)."""
         header = ",".join(self.columns) + "\n"
         if truncate_to is None or not self.path.exists():
             atomic_write_text(self.path, header)

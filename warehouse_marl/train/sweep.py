@@ -1,8 +1,9 @@
 """Expanding `sweep.grid` into runs and cutting the runs into packs.
 
 A sweep is the cartesian product of the grid's axes (each axis a Hydra override key: a config group
-such as `algo`, or a value such as `seed` or `reward.lam`). Runs are ordered by the grid's key order,
-then cut into packs of `pack_size` that never mix layouts (a pack shares one vectorised simulator).
+such as `algo`, or a value such as `seed` or `reward.lam`). Runs are ordered by the grid's key
+order, then cut into packs of `pack_size` that never mix layouts (a pack shares one vectorised
+simulator).
 Each pack is one job of Hydra's launcher, so any launcher (basic, joblib, submitit, ray) runs it.
 """
 

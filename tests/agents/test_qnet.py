@@ -1,0 +1,78 @@
+"""BatchedQNet: nn.Linear-equal init from each network's own seed, per-network access."""
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from warehouse_marl.agents import BatchedQNet, network_seeds
+
+
+def _sequential(seed: int, sizes: list[int]) -> nn.Sequential:
+    torch.manual_seed(seed)
+    layers: list[nn.Module] = []
+    for i, o in zip(sizes[:-1], sizes[1:], strict=True):
+        layers += [nn.Linear(i, o), nn.ReLU()]
+    return nn.Sequential(*layers[:-1])
+
+
+def test_init_equals_nn_linear_default_per_seed() -> None:
+    seeds = [3, 1, 4]
+    net = BatchedQNet(3, 71, 5, (64, 64), seeds)
+    x = torch.randint(0, 10, (3, 7, 71)).float()
+    q = net(x)
+    assert q.shape == (3, 7, 5)
+    for k, seed in enumerate(seeds):
+        seq = _sequential(seed, [71, 64, 64, 5])
+        state = net.network_state(k)
+        assert state.keys() == seq.state_dict().keys()
+        assert all(torch.equal(state[n], p) for n, p in seq.state_dict().items())
+        torch.testing.assert_close(q[k], seq(x[k]), rtol=1e-6, atol=1e-6)
+
+
+def test_init_does_not_depend_on_pack() -> None:
+    big = BatchedQNet(4, 10, 3, (8,), [5, 6, 7, 8])
+    alone = BatchedQNet(1, 10, 3, (8,), [7])
+    assert torch.equal(big.flat[2], alone.flat[0])
+
+
+def test_rows_are_padded_and_aligned() -> None:
+    net = BatchedQNet(2, 71, 5, (64, 64), [0, 1])
+    assert net.n_params == 71 * 64 + 64 + 64 * 64 + 64 + 64 * 5 + 5
+    assert net.row_size % 64 == 0 and net.row_size >= net.n_params
+    assert torch.all(net.flat[:, net.n_params :] == 0)
+
+
+def test_network_state_round_trip_and_copy() -> None:
+    net = BatchedQNet(3, 6, 2, (4,), [0, 1, 2])
+    other = BatchedQNet(1, 6, 2, (4,), [9])
+    net.load_network_state(1, other.network_state(0))
+    assert torch.equal(net.flat[1], other.flat[0])
+    assert torch.equal(net.flat[0], BatchedQNet(1, 6, 2, (4,), [0]).flat[0])
+    seq = net.to_sequential(1)
+    x = torch.rand(5, 6)
+    torch.testing.assert_close(seq(x), other(x[None])[0])
+    target = net.copy()
+    assert torch.equal(target.flat, net.flat) and target.flat.data_ptr() != net.flat.data_ptr()
+    assert not target.weights[0].requires_grad and net.weights[0].requires_grad
+    with torch.no_grad():
+        net.flat.add_(1.0)  # parameters are views of flat
+    assert torch.equal(net.weights[0][0, 0], target.weights[0][0, 0] + 1.0)
+
+
+def test_input_scale() -> None:
+    scale = np.linspace(0.1, 1.0, 6)
+    net = BatchedQNet(2, 6, 3, (4,), [0, 1], input_scale=scale)
+    plain = BatchedQNet(2, 6, 3, (4,), [0, 1])
+    x = torch.rand(2, 5, 6)
+    assert torch.equal(net(x), plain(x * torch.as_tensor(scale, dtype=torch.float32)))
+    with pytest.raises(ValueError):
+        BatchedQNet(2, 6, 3, (4,), [0, 1], input_scale=[1.0, 2.0])
+
+
+def test_network_seeds() -> None:
+    seeds = network_seeds([1, 2], n_agents=3)
+    assert len(seeds) == 6 and len(set(seeds)) == 6
+    assert network_seeds([2], 3) == seeds[3:]  # a run's seeds do not depend on its pack
+    assert network_seeds([1, 2], 3, share_params=True) == [seeds[0], seeds[3]]
+    assert all(0 <= s < 2**63 for s in seeds)

@@ -1,0 +1,69 @@
+"""Small configs and helpers shared by the trainer tests (a few seconds per run on 2 cores)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from hydra import compose, initialize_config_module
+
+from warehouse_marl.config import register_configs
+
+# a short run that still exercises everything: learning, target syncs, eval, checkpoints, episodes
+SMALL = [
+    "env=paper-compact",
+    "env.max_steps=100",
+    "train.total_steps=1200",
+    "train.eval_every=600",
+    "train.eval_episodes=1",
+    "train.checkpoint_every=400",
+    "train.progress=false",
+    "algo.learning_starts=200",
+    "algo.train_freq=4",
+    "algo.target_update=100",
+    "algo.buffer_size=1000",
+    "algo.batch_size=16",
+    "algo.hidden=[32,32]",
+    "algo.eps_fraction=0.5",
+]
+
+
+def make_cfg(tmp: Path, *overrides: str):
+    register_configs()
+    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
+        return compose(
+            config_name="config", overrides=[*SMALL, f"results_dir={tmp}", "name=t", *overrides]
+        )
+
+
+def wmarl(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    return subprocess.run(
+        [sys.executable, "-m", "warehouse_marl.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=timeout,
+    )
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def cfg_factory(tmp_path):
+    """`cfg_factory(*overrides)`: a small composed run config writing under tmp_path."""
+    return lambda *o: make_cfg(tmp_path, *o)
+
+
+@pytest.fixture
+def run_cli():
+    return wmarl
+
+
+@pytest.fixture
+def small_overrides():
+    return list(SMALL)

@@ -1,0 +1,105 @@
+"""Packing changes speed, never results; killed runs resume to the same numbers."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from warehouse_marl.train.loop import RunSpec, check_pack, train_pack
+
+
+def _spec(cfg):
+    return RunSpec(cfg, Path(cfg.results_dir) / cfg.name / cfg.run)
+
+
+def _files(run_dir: Path) -> dict[str, str]:
+    return {f: (run_dir / f).read_text() for f in ("episodes.csv", "eval.csv")}
+
+
+def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory):
+    target = cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=alone")
+    train_pack([_spec(target)])
+    alone = _files(_spec(target).run_dir)
+
+    pack = [
+        cfg_factory("algo=dqn", "reward=sparse", "seed=0", "name=pack"),
+        cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=pack"),
+        cfg_factory("algo=dqn", "reward=dual", "seed=3", "name=pack"),
+    ]
+    train_pack([_spec(c) for c in pack])
+    packed = _files(_spec(pack[1]).run_dir)
+    # bitwise: the CSVs are written from the same float32 numbers
+    assert packed == alone
+    assert len(alone["episodes.csv"].splitlines()) == 1 + 12 * 2  # 1200 steps / 100, 2 agents
+    other = _files(_spec(pack[0]).run_dir)
+    assert other != alone  # different seed/algo/reward: a real difference, not a constant
+    a = torch.load(_spec(target).run_dir / "checkpoints" / "last.pt", weights_only=False)
+    b = torch.load(_spec(pack[1]).run_dir / "checkpoints" / "last.pt", weights_only=False)
+    for k, v in a["learner"].items():
+        if isinstance(v, torch.Tensor):
+            assert torch.equal(v, b["learner"][k]), k
+
+
+def test_pack_of_different_layouts_is_refused(cfg_factory):
+    with pytest.raises(ValueError, match="cannot be packed.*env"):
+        check_pack([cfg_factory("seed=0"), cfg_factory("seed=1", "env=tiny")])
+
+
+def test_pack_with_duplicate_runs_is_refused(cfg_factory):
+    with pytest.raises(ValueError, match="same name"):
+        check_pack([cfg_factory("seed=0"), cfg_factory("seed=0")])
+
+
+def test_sigkill_mid_training_then_resume_gives_the_uninterrupted_numbers(
+    tmp_path, cfg_factory, small_overrides, run_cli
+):
+    over = [
+        "algo=dqn",
+        "reward=dual",
+        "seed=2",
+        "train.total_steps=4000",
+        "train.checkpoint_every=500",
+    ]
+    ref = cfg_factory(*over, "name=ref")
+    train_pack([_spec(ref)])
+    want = _files(_spec(ref).run_dir)
+
+    args = ["train", *small_overrides, f"results_dir={tmp_path}", "name=killed", *over]
+    run_dir = tmp_path / "killed" / "dqn-dual-s2"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "warehouse_marl.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=dict(os.environ),
+    )
+    ckpt = run_dir / "checkpoints" / "last.pt"
+    deadline = time.time() + 240
+    # kill after the second checkpoint, while rows past it are being written
+    while time.time() < deadline and proc.poll() is None:
+        if ckpt.exists() and torch.load(ckpt, weights_only=False)["step"] >= 1000:
+            time.sleep(0.3)
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, f"run ended before it could be killed: {proc.stderr.read()}"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    step_at_kill = torch.load(ckpt, weights_only=False)["step"]
+    assert 0 < step_at_kill < 4000
+
+    done = run_cli(*args)
+    assert done.returncode == 0, done.stderr
+    assert _files(run_dir) == want  # no duplicated or missing rows, same numbers
+
+
+def test_a_finished_run_is_not_retrained(tmp_path, small_overrides, run_cli):
+    args = ["train", *small_overrides, f"results_dir={tmp_path}", "train.total_steps=300"]
+    first = run_cli(*args)
+    assert first.returncode == 0, first.stderr
+    again = run_cli(*args)
+    assert again.returncode == 0
+    assert "already done" in again.stdout

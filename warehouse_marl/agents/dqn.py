@@ -1,0 +1,413 @@
+"""Independent Q-learning (DQN / Double DQN) for a pack of R runs x N agents, all networks stacked.
+
+Readable top to bottom like CleanRL's ``dqn.py``: ``td_target`` (eq. 7 / eq. 8), ``td_loss``
+(eq. 5), per-network gradient clipping, an elementwise Adam, and the ``BatchedDQN`` learner.
+
+Pack independence: every op below is either elementwise, a batched matmul, or a reduction *within*
+one network's row; the only sum across networks is the scalar loss that autograd starts from, whose
+gradient is exactly 1 per network. So a network trained in a pack is bitwise equal to the same
+network trained alone on CPU (``tests/agents/test_pack.py``). Elementwise ops are kept to plain
+``+ - * / sqrt`` (no fused ``addcmul``/``lerp``/``alpha=``) because those are correctly rounded in
+both the vectorised and the scalar-tail code paths, whichever a network's slice happens to fall in.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from numpy.typing import ArrayLike
+from torch import Tensor
+
+from .explore import select_actions
+from .qnet import ROW_ALIGN, BatchedQNet, network_seeds
+
+LossKind = Literal["mse", "huber"]
+
+
+class UpdateStats(NamedTuple):
+    """Per-network diagnostics of one update, each ``[K]`` (on the learner's device)."""
+
+    loss: Tensor
+    q_mean: Tensor  # mean Q(s, a) of the minibatch
+    grad_norm: Tensor  # global L2 norm of the network's gradient before clipping
+
+
+def _per_row(x: float | Tensor, like: Tensor) -> Tensor | float:
+    """A per-network ``[K]`` tensor broadcast against ``[K, B]``; scalars pass through."""
+    if isinstance(x, Tensor) and x.dim() > 0:
+        return x.reshape(-1, *([1] * (like.dim() - 1)))
+    return x
+
+
+def td_target(
+    reward: Tensor,
+    terminated: Tensor,
+    q_next_target: Tensor,
+    q_next_online: Tensor | None,
+    gamma: float | Tensor,
+    double: bool | Tensor,
+) -> Tensor:
+    """TD targets ``[K, B]`` from ``reward``, ``terminated`` ``[K, B]`` and ``Q(s', .) [K, B, A]``.
+
+    ``double`` (a bool, or a bool tensor ``[K]`` so DQN and DDQN networks share a pack) is the only
+    difference between eq. 7 and eq. 8; ``gamma`` is a float or ``[K]``. ``terminated`` must be the
+    true terminal flag: a time-limit truncation is not terminal and still bootstraps.
+    """
+    not_done = 1.0 - terminated.float()
+    boot = q_next_target.max(-1).values  # eq. 7: max_a' Q(s', a'; theta^-)
+    if isinstance(double, Tensor) or double:
+        if q_next_online is None:
+            raise ValueError("Double DQN needs q_next_online")
+        a_star = q_next_online.argmax(-1, keepdim=True)  # eq. 8: argmax_a' Q(s', a'; theta)
+        boot_double = q_next_target.gather(-1, a_star).squeeze(-1)  # eq. 8: evaluated by theta^-
+        if isinstance(double, Tensor):
+            boot = torch.where(_per_row(double, boot), boot_double, boot)
+        else:
+            boot = boot_double
+    return reward + _per_row(gamma, boot) * not_done * boot
+
+
+def td_loss(q_sa: Tensor, target: Tensor, kind: LossKind = "mse") -> Tensor:
+    """Per-network loss ``[K]``: mean over the minibatch (last dim) of the squared TD error
+    (eq. 5), or of the Huber / smooth-L1 loss (delta 1, as in Mnih et al. 2015's error clipping)."""
+    if kind == "mse":
+        d = q_sa - target
+        return (d * d).mean(-1)  # eq. 5
+    if kind == "huber":
+        return F.smooth_l1_loss(q_sa, target, reduction="none").mean(-1)
+    raise ValueError(f"unknown loss {kind!r} (mse | huber)")
+
+
+def row_norm(flat: Tensor) -> Tensor:
+    """L2 norm of each row of ``[K, P]``. Reduced in fixed chunks of ``ROW_ALIGN`` first, so the
+    reduction never becomes a single-output (thread-split) reduction when ``K == 1``."""
+    K, P = flat.shape
+    if P % ROW_ALIGN == 0:
+        flat = torch.linalg.vector_norm(flat.view(K, P // ROW_ALIGN, ROW_ALIGN), dim=2)
+    return torch.linalg.vector_norm(flat, dim=1)
+
+
+def clip_rows_(grad: Tensor, max_norm: float | Tensor) -> Tensor:
+    """Clip each network's gradient (row of ``[K, P]``) to global norm ``max_norm`` (float or
+    ``[K]``) in place, with ``torch.nn.utils.clip_grad_norm_``'s formula; returns the norms."""
+    norm = row_norm(grad)
+    coef = (max_norm / (norm + 1e-6)).clamp(max=1.0)
+    # x * 1.0 == x exactly, so skipping the pass when nothing is clipped changes no bit (CPU only:
+    # on a GPU the check would cost a device sync).
+    if grad.device.type != "cpu" or bool((coef < 1.0).any()):
+        grad.mul_(coef.unsqueeze(1))
+    return norm
+
+
+class BatchedAdam:
+    """Adam (Kingma & Ba 2015) with ``torch.optim.Adam``'s update (no weight decay / amsgrad) on a
+    ``[K, P]`` parameter buffer, with a per-network learning rate ``lr [K]``.
+
+    Uses torch's fused Adam kernel (one pass over memory instead of ~12) called on the *rows*
+    (one tensor per network, grouped by learning rate), so a row's arithmetic depends on its own
+    length and the thread count only, never on K. Falls back to plain tensor ops with the same
+    operation order where the fused kernel is missing (torch < 2.4 on CPU).
+
+    Every ``flush_every`` steps, moments below ``FLUSH`` are set to 0: a moment whose gradient stays
+    0 (dead ReLU units, constant-zero inputs) decays into subnormal floats and gets stuck there
+    (``x * 0.999`` rounds back to ``x``), and subnormal arithmetic is ~20x slower on x86. Such
+    values change the update by < 1e-20.
+    """
+
+    FLUSH = 1e-30
+
+    def __init__(
+        self,
+        param: Tensor,
+        lr: float | Sequence[float] | np.ndarray,
+        betas: tuple[float, float] = (0.9, 0.999),
+        eps: float = 1e-8,
+        *,
+        fused: bool | None = None,
+        flush_every: int = 1000,
+    ) -> None:
+        self.param = param
+        K = param.shape[0]
+        self.lr = np.broadcast_to(np.asarray(lr, dtype=np.float64), (K,)).copy()
+        self.betas, self.eps = betas, eps
+        self.m = torch.zeros_like(param)
+        self.v = torch.zeros_like(param)
+        self.t = 0
+        self.flush_every = flush_every
+        self.fused = _fused_adam_available(param.device) if fused is None else fused
+        # Fused calls: one per block of consecutive rows sharing a learning rate, or one per row.
+        bounds = [0, *(np.flatnonzero(np.diff(self.lr)) + 1).tolist(), K]
+        self._blocks = [(float(self.lr[a]), slice(a, b)) for a, b in itertools.pairwise(bounds)]
+        self._rows = [(float(self.lr[k]), slice(k, k + 1)) for k in range(K)]
+
+    @torch.no_grad()
+    def step(self, grad: Tensor) -> None:
+        self.t += 1
+        if self.fused:
+            self._step_fused(grad)
+        else:
+            self._step_plain(grad)
+        if self.flush_every and self.t % self.flush_every == 0:
+            for buf in (self.m, self.v):
+                buf.masked_fill_(buf.abs() < self.FLUSH, 0.0)
+
+    def _step_fused(self, grad: Tensor) -> None:
+        b1, b2 = self.betas
+        step = torch.tensor(float(self.t), device=self.param.device)
+        # The CPU kernel splits a tensor evenly over threads and runs a scalar tail (computed in
+        # double) after the last full SIMD vector of each chunk. Blocks are used when every split
+        # falls on a 16-float boundary (always for <= 2 threads: rows are multiples of 64 floats),
+        # so every element takes the SIMD path; otherwise one call per row keeps rows independent.
+        n_threads = torch.get_num_threads()
+        P = self.param.shape[1]
+        cuda = self.param.device.type == "cuda"
+        groups = self._blocks
+        if not cuda and not all(_even_split(sl.stop - sl.start, P, n_threads) for _, sl in groups):
+            groups = self._rows
+        for lr, sl in groups:
+            torch._fused_adam_(
+                [self.param[sl]], [grad[sl]], [self.m[sl]], [self.v[sl]], [], [step],
+                lr=lr, beta1=b1, beta2=b2, weight_decay=0.0, eps=self.eps,
+                amsgrad=False, maximize=False,
+            )
+
+    def _step_plain(self, grad: Tensor) -> None:
+        """The fused kernel's arithmetic, op by op (plain ``+ - * / sqrt`` only)."""
+        b1, b2 = self.betas
+        self.m.mul_(b1).add_(grad * (1 - b1))
+        self.v.mul_(b2).add_(grad * grad * (1 - b2))
+        bc1 = 1 - b1**self.t
+        bc2_sqrt = math.sqrt(1 - b2**self.t)
+        step_size = torch.as_tensor(self.lr / bc1, dtype=self.param.dtype, device=self.param.device)
+        denom = (self.v.sqrt() / bc2_sqrt).add_(self.eps)
+        self.param.sub_(self.m * step_size.unsqueeze(1) / denom)
+
+
+def _even_split(rows: int, row_size: int, n_threads: int) -> bool:
+    """Whether splitting ``rows * row_size`` floats into ``t <= n_threads`` equal chunks
+    (``ceil(n / t)`` each) keeps every chunk boundary on a multiple of 16 floats."""
+    n = rows * row_size
+    return all(-(-n // t) % 16 == 0 for t in range(1, n_threads + 1))
+
+
+def _fused_adam_available(device: torch.device) -> bool:
+    """Whether ``torch._fused_adam_`` runs on ``device`` (CPU support arrived in torch 2.4)."""
+    try:
+        z = [torch.zeros(16, device=device) for _ in range(4)]
+        one = torch.tensor(1.0, device=device)
+        torch._fused_adam_(
+            [z[0]], [z[1]], [z[2]], [z[3]], [], [one], lr=1e-3, beta1=0.9, beta2=0.999,
+            weight_decay=0.0, eps=1e-8, amsgrad=False, maximize=False,
+        )
+    except (AttributeError, RuntimeError, NotImplementedError):
+        return False
+    return True
+
+
+def _per_run(x: Any, R: int, name: str) -> np.ndarray:
+    arr = np.asarray(x)
+    if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] != R):
+        raise ValueError(f"{name} must be a scalar or have one value per run (R={R})")
+    return np.broadcast_to(arr, (R,)).copy()
+
+
+class BatchedDQN:
+    """IQL learner for ``n_runs`` runs x ``n_agents`` agents: ``K = R * N`` Q-networks (network
+    ``r * N + n`` is agent ``n`` of run ``r``), or ``K = R`` with ``share_params`` (one network per
+    run serving all its agents, each agent's transitions being separate minibatch rows).
+
+    Per run (scalar = same for all): ``seeds`` (required), ``double`` (DQN eq. 7 / DDQN eq. 8),
+    ``gamma``, ``lr``, ``max_grad_norm``. Pack-wide: network shape, ``loss``, Adam betas/eps,
+    ``tau``. Default ``max_grad_norm=10`` is EPyMARL's ``grad_norm_clip`` (CleanRL's dqn.py does not
+    clip; pass ``None``); ``lr=0.0008`` and ``gamma=0.99`` are the paper's Table 1.
+
+    The trainer calls ``act`` every env step, ``update(replay.sample(...))`` every train step and
+    ``sync_target()`` every ``target_update`` steps (hard copy; Polyak averaging with ``tau < 1``).
+    """
+
+    def __init__(
+        self,
+        n_runs: int,
+        n_agents: int,
+        obs_dim: int,
+        n_actions: int,
+        seeds: Sequence[int],
+        *,
+        hidden: Sequence[int] = (64, 64),
+        double: bool | Sequence[bool] = False,
+        gamma: float | Sequence[float] = 0.99,
+        lr: float | Sequence[float] = 8e-4,
+        max_grad_norm: float | Sequence[float] | None = 10.0,
+        loss: LossKind = "mse",
+        adam_betas: tuple[float, float] = (0.9, 0.999),
+        adam_eps: float = 1e-8,
+        tau: float = 1.0,
+        share_params: bool = False,
+        input_scale: Sequence[float] | np.ndarray | None = None,
+        device: str | torch.device = "cpu",
+    ) -> None:
+        R, N = n_runs, n_agents
+        if len(seeds) != R:
+            raise ValueError(f"need one seed per run: R={R}, got {len(seeds)}")
+        if loss not in ("mse", "huber"):
+            raise ValueError(f"unknown loss {loss!r} (mse | huber)")
+        self.R, self.N, self.obs_dim, self.n_actions = R, N, obs_dim, n_actions
+        self.share_params = share_params
+        self.nets_per_run = 1 if share_params else N
+        self.K = K = R * self.nets_per_run
+        self.seeds = [int(s) for s in seeds]
+        self.loss_kind: LossKind = loss
+        self.tau = tau
+        self.device = dev = torch.device(device)
+
+        def per_net(x: Any, name: str, dtype: torch.dtype) -> Tensor:
+            vals = np.repeat(_per_run(x, R, name), self.nets_per_run)
+            return torch.as_tensor(vals.astype(np.float64 if dtype.is_floating_point else bool),
+                                   dtype=dtype, device=dev)
+
+        self.double = per_net(double, "double", torch.bool)
+        self.any_double = bool(self.double.any())
+        self.gamma = per_net(gamma, "gamma", torch.float32)
+        self.max_grad_norm = None
+        if max_grad_norm is not None:
+            self.max_grad_norm = per_net(max_grad_norm, "max_grad_norm", torch.float32)
+        self.online = BatchedQNet(
+            K, obs_dim, n_actions, hidden, network_seeds(self.seeds, N, share_params),
+            input_scale=input_scale, device=dev,
+        )
+        self.target = self.online.copy(requires_grad=False)
+        lr_net = np.repeat(_per_run(lr, R, "lr"), self.nets_per_run)
+        self.optim = BatchedAdam(self.online.flat, lr_net, adam_betas, adam_eps)
+
+    # --------------------------------------------------------------- layout
+    def run_rows(self, runs: Sequence[int]) -> list[int]:
+        """Network indices (rows of the stacked buffers) of the given runs."""
+        n = self.nets_per_run
+        return [r * n + j for r in runs for j in range(n)]
+
+    def _to_nets(self, x: Tensor) -> Tensor:
+        """``[R, B, N, ...]`` -> ``[R*N, B, ...]`` (``[R, B*N, ...]`` if shared)."""
+        R, B, N = x.shape[:3]
+        if self.share_params:
+            return x.reshape(R, B * N, *x.shape[3:])
+        return x.movedim(2, 1).reshape(R * N, B, *x.shape[3:])
+
+    # --------------------------------------------------------------- acting
+    @torch.no_grad()
+    def q_values(self, obs: ArrayLike | Tensor) -> Tensor:
+        """Online Q-values ``[R, N, A]`` for one observation per agent ``obs [R, N, D]``."""
+        x = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+        x = x.reshape(self.K, -1, self.obs_dim)  # [R*N, 1, D], or [R, N, D] when shared
+        return self.online(x).reshape(self.R, self.N, self.n_actions)
+
+    def act(
+        self,
+        obs: ArrayLike | Tensor,
+        eps: ArrayLike | float | None = None,
+        rngs: Sequence[np.random.Generator] | None = None,
+    ) -> np.ndarray:
+        """Actions int64 ``[R, N]``: greedy when ``eps is None`` (no RNG used), else epsilon-greedy
+        per agent with run ``r``'s draws from ``rngs[r]`` (see ``select_actions``)."""
+        q = self.q_values(obs).cpu().numpy()
+        if eps is None:
+            return q.argmax(-1)
+        if rngs is None:
+            raise ValueError("epsilon-greedy needs one Generator per run")
+        return select_actions(q, eps, rngs)
+
+    # ------------------------------------------------------------- learning
+    def update(self, batch: dict[str, Tensor]) -> UpdateStats:
+        """One gradient step of every network on its run's minibatch (``BatchedReplay.sample``:
+        ``[R, B, N, ...]``)."""
+        dev = self.device
+        obs = self._to_nets(batch["obs"].to(dev, torch.float32))
+        next_obs = self._to_nets(batch["next_obs"].to(dev, torch.float32))
+        actions = self._to_nets(batch["actions"].to(dev, torch.int64))
+        rewards = self._to_nets(batch["rewards"].to(dev, torch.float32))
+        term = batch["terminated"].to(dev, torch.float32)  # [R, B], one flag for all agents
+        term = self._to_nets(term.unsqueeze(2).expand(*term.shape, self.N))
+
+        with torch.no_grad():
+            q_next_target = self.target(next_obs)
+            q_next_online = self.online(next_obs) if self.any_double else None
+            double = self.double if self.any_double else False
+            y = td_target(rewards, term, q_next_target, q_next_online, self.gamma, double)
+        q_sa = self.online(obs).gather(2, actions.unsqueeze(2)).squeeze(2)
+        loss = td_loss(q_sa, y, self.loss_kind)
+        # Summing gives every network's loss gradient 1, so the networks' gradients stay separate.
+        grads = torch.autograd.grad(loss.sum(), self.online.params)
+        grad = self.online.flatten_grads(grads)
+        if self.max_grad_norm is None:
+            norm = row_norm(grad)
+        else:
+            norm = clip_rows_(grad, self.max_grad_norm)
+        self.optim.step(grad)
+        return UpdateStats(loss.detach(), q_sa.detach().mean(1), norm)
+
+    @torch.no_grad()
+    def sync_target(self, tau: float | None = None, runs: Sequence[int] | None = None) -> None:
+        """Target <- online (``tau = 1``), or Polyak ``tau * online + (1 - tau) * target`` as
+        CleanRL; for all networks or only those of ``runs``."""
+        tau = self.tau if tau is None else tau
+        src, dst = self.online.flat, self.target.flat
+        if runs is not None:
+            rows = torch.as_tensor(self.run_rows(runs), device=self.device)
+            src, new = src[rows], dst[rows]
+            dst[rows] = src if tau >= 1.0 else tau * src + (1.0 - tau) * new
+        elif tau >= 1.0:
+            dst.copy_(src)
+        else:
+            dst.copy_(tau * src + (1.0 - tau) * dst)
+
+    # ----------------------------------------------------------- checkpoints
+    def state_dict(self, runs: Sequence[int] | None = None) -> dict[str, Any]:
+        """Everything needed to resume (CPU tensors): online/target/Adam buffers ``[K, P]``, the
+        Adam step, and the pack's shape. ``runs`` keeps only those runs (to split a pack)."""
+        rows = slice(None) if runs is None else self.run_rows(runs)
+        seeds = self.seeds if runs is None else [self.seeds[r] for r in runs]
+
+        def take(t: Tensor) -> Tensor:
+            return t[rows].detach().cpu().clone()
+
+        return {
+            "online": take(self.online.flat),
+            "target": take(self.target.flat),
+            "adam_m": take(self.optim.m),
+            "adam_v": take(self.optim.v),
+            "adam_step": self.optim.t,
+            "seeds": seeds,
+            "n_agents": self.N,
+            "share_params": self.share_params,
+            "layer_sizes": self.online.layer_sizes,
+        }
+
+    @torch.no_grad()
+    def load_state_dict(self, state: dict[str, Any], runs: Sequence[int] | None = None) -> None:
+        """Restore ``state_dict`` into all runs, or into ``runs`` of this pack (in order)."""
+        if [tuple(s) for s in state["layer_sizes"]] != self.online.layer_sizes:
+            raise ValueError(f"network shape mismatch: {state['layer_sizes']}")
+        if state["n_agents"] != self.N or state["share_params"] != self.share_params:
+            raise ValueError("n_agents / share_params mismatch")
+        rows = slice(None) if runs is None else self.run_rows(runs)
+        for key, buf in (
+            ("online", self.online.flat),
+            ("target", self.target.flat),
+            ("adam_m", self.optim.m),
+            ("adam_v", self.optim.v),
+        ):
+            src = torch.as_tensor(state[key])
+            if src.shape != buf[rows].shape:
+                raise ValueError(f"{key}: shape {tuple(src.shape)} != {tuple(buf[rows].shape)}")
+            buf[rows] = src.to(buf.device, buf.dtype)
+        self.optim.t = int(state["adam_step"])
+        if runs is None:
+            self.seeds = list(state["seeds"])
+        else:
+            for r, seed in zip(runs, state["seeds"], strict=True):
+                self.seeds[r] = int(seed)

@@ -1,0 +1,154 @@
+"""One preallocated replay memory for a pack of R runs that step together.
+
+All runs add one row per env step, so they share the write position and fill level; each run samples
+its own rows with its own ``np.random.Generator`` (uniform with replacement over the filled part, as
+SB3's ``ReplayBuffer`` used by CleanRL), so a run's minibatches do not depend on its pack.
+Observations are small non-negative integers (coordinates and binary flags), so the default
+``uint8`` storage is exact and 4x smaller than float32; ``add`` checks that values fit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import ArrayLike, DTypeLike
+from torch import Tensor
+
+_KEYS = ("obs", "actions", "rewards", "next_obs", "terminated")
+
+
+def _check_fits(x: np.ndarray, dtype: np.dtype, name: str) -> None:
+    """Raise unless ``x`` is stored exactly by ``dtype`` (integer range and no fractions)."""
+    if np.issubdtype(dtype, np.floating) or x.dtype == dtype:
+        return
+    info = np.iinfo(dtype)
+    lo, hi = x.min(), x.max()
+    if not (lo >= info.min and hi <= info.max):  # also catches NaN
+        raise ValueError(f"{name} values in [{lo}, {hi}] do not fit {dtype}")
+    if np.issubdtype(x.dtype, np.floating) and not np.array_equal(np.floor(x), x):
+        raise ValueError(f"{name} has non-integer values; cannot store them as {dtype}")
+
+
+class BatchedReplay:
+    """Ring buffer ``[R, capacity, N, ...]``: obs/next_obs ``[R, C, N, D]`` (``obs_dtype``),
+    actions ``[R, C, N]``, rewards ``[R, C, N]`` float32, terminated ``[R, C]`` bool.
+
+    ``terminated`` must be the *true* terminal flag (not ``terminated | truncated``): a time-limit
+    truncation still bootstraps from ``next_obs``, which must then be the final observation of the
+    episode (the sim's ``info["final_obs"]``), not the first one of the next.
+    """
+
+    def __init__(
+        self,
+        R: int,
+        capacity: int,
+        N: int,
+        obs_dim: int,
+        obs_dtype: DTypeLike = np.uint8,
+        *,
+        act_dtype: DTypeLike = np.uint8,
+        check: bool = True,
+        device: str | torch.device = "cpu",
+    ) -> None:
+        self.R, self.capacity, self.N, self.obs_dim = R, capacity, N, obs_dim
+        self.obs_dtype, self.act_dtype = np.dtype(obs_dtype), np.dtype(act_dtype)
+        self.check = check
+        self.device = torch.device(device)
+        self.obs = np.zeros((R, capacity, N, obs_dim), self.obs_dtype)
+        self.next_obs = np.zeros((R, capacity, N, obs_dim), self.obs_dtype)
+        self.actions = np.zeros((R, capacity, N), self.act_dtype)
+        self.rewards = np.zeros((R, capacity, N), np.float32)
+        self.terminated = np.zeros((R, capacity), bool)
+        self.pos = 0  # next row to write
+        self.size = 0  # filled rows
+
+    def __len__(self) -> int:
+        return self.size
+
+    @property
+    def nbytes(self) -> int:
+        return sum(getattr(self, k).nbytes for k in _KEYS)
+
+    def add(
+        self,
+        obs: ArrayLike,
+        actions: ArrayLike,
+        rewards: ArrayLike,
+        next_obs: ArrayLike,
+        terminated: ArrayLike,
+    ) -> None:
+        """Write one transition for every run: obs/next_obs ``[R, N, D]``, actions/rewards
+        ``[R, N]``, terminated ``[R]``. Overwrites the oldest row once full."""
+        obs, next_obs, actions = np.asarray(obs), np.asarray(next_obs), np.asarray(actions)
+        if self.check:
+            _check_fits(obs, self.obs_dtype, "obs")
+            _check_fits(next_obs, self.obs_dtype, "next_obs")
+            _check_fits(actions, self.act_dtype, "actions")
+        i = self.pos
+        self.obs[:, i] = obs
+        self.next_obs[:, i] = next_obs
+        self.actions[:, i] = actions
+        self.rewards[:, i] = rewards
+        self.terminated[:, i] = terminated
+        self.pos = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample_indices(self, batch_size: int, rngs: Sequence[np.random.Generator]) -> np.ndarray:
+        """Row indices ``[R, batch]``, uniform with replacement over the filled rows: run ``r``'s
+        from one ``rngs[r].random(batch)`` call (``floor(u * size)``: 6x cheaper than
+        ``Generator.integers``, with a relative bias below ``size / 2**53``)."""
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        if len(rngs) != self.R:
+            raise ValueError(f"need one Generator per run: R={self.R}, got {len(rngs)}")
+        u = np.stack([rng.random(batch_size) for rng in rngs])
+        return np.minimum((u * self.size).astype(np.int64), self.size - 1)
+
+    def sample(self, batch_size: int, rngs: Sequence[np.random.Generator]) -> dict[str, Tensor]:
+        """A minibatch per run as tensors on ``device``: ``obs``/``next_obs`` float32
+        ``[R, B, N, D]``, ``actions`` int64 ``[R, B, N]``, ``rewards`` float32 ``[R, B, N]``,
+        ``terminated`` float32 ``[R, B]``."""
+        idx = self.sample_indices(batch_size, rngs)
+        rows = (idx + np.arange(self.R)[:, None] * self.capacity).ravel()  # into [R * C, ...]
+        shape = (self.R, batch_size)
+        dev = self.device
+
+        def take(arr: np.ndarray) -> Tensor:
+            flat = arr.reshape(self.R * self.capacity, -1)
+            return torch.from_numpy(np.take(flat, rows, axis=0).reshape(*shape, *arr.shape[2:]))
+
+        return {
+            "obs": take(self.obs).to(dev).float(),
+            "actions": take(self.actions).to(dev).long(),
+            "rewards": take(self.rewards).to(dev),
+            "next_obs": take(self.next_obs).to(dev).float(),
+            "terminated": take(self.terminated).to(dev).float(),
+        }
+
+    # ------------------------------------------------------------- checkpoints
+    def state_dict(self, runs: Sequence[int] | None = None) -> dict[str, Any]:
+        """Filled rows as numpy arrays plus the ring position. With ``runs=None`` the arrays are
+        views (no copy): save them before the next ``add``. ``runs`` selects a subset (copies)."""
+        n = self.size
+        sel = slice(None) if runs is None else list(runs)
+        state: dict[str, Any] = {k: getattr(self, k)[sel, :n] for k in _KEYS}
+        state.update(pos=self.pos, size=self.size, capacity=self.capacity)
+        return state
+
+    def load_state_dict(self, state: dict[str, Any], runs: Sequence[int] | None = None) -> None:
+        """Restore from ``state_dict`` (into all runs, or into ``runs`` of this buffer)."""
+        if int(state["capacity"]) != self.capacity:
+            raise ValueError(f"capacity mismatch: {state['capacity']} != {self.capacity}")
+        n = int(state["size"])
+        sel = slice(None) if runs is None else list(runs)
+        n_runs = self.R if runs is None else len(sel)
+        for k in _KEYS:
+            arr = getattr(self, k)
+            src = np.asarray(state[k])
+            if src.shape != (n_runs, n, *arr.shape[2:]):
+                raise ValueError(f"{k}: state shape {src.shape} does not match buffer {arr.shape}")
+            arr[sel, :n] = src.astype(arr.dtype, copy=False)
+        self.pos, self.size = int(state["pos"]), n

@@ -1,0 +1,106 @@
+"""`wmarl reproduce`: the paper's grid end to end: sweep -> scripted baseline -> figures -> report.
+
+    wmarl reproduce              paper scale (conf/train/paper.yaml: 20 runs x 1M) -> results/paper
+    wmarl reproduce --demo       the same pipeline at demo scale (a few minutes)  -> results/demo
+    wmarl reproduce -- seed=5,6  extra Hydra overrides for the sweep
+
+Re-running after an interruption resumes: finished runs are skipped, the others continue from their
+last checkpoint, and the figures and report are rebuilt from all result files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def hardware() -> str:
+    import torch
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=5).stdout
+        for line in out.splitlines():
+            if line.startswith("Model name:"):
+                cpu = line.split(":", 1)[1].strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return (
+        f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}, torch {torch.__version__} "
+        f"({torch.get_num_threads()} threads available)"
+    )
+
+
+def write_baseline(sweep_dir: Path, layout: str, n_agents: int, max_steps: int) -> dict:
+    """The scripted BFS planner's deliveries per episode, the reference line of the figures."""
+    from warehouse_marl.sim.planner import planner_deliveries
+    from warehouse_marl.train.results import atomic_write_json
+
+    episodes = 20
+    value = planner_deliveries(layout, n_agents, episodes=episodes, seed=20221, max_steps=max_steps)
+    out = {
+        "layout": layout,
+        "policy": "bfs",
+        "deliveries_per_episode": value,
+        "episodes": episodes,
+        "episode_length": max_steps,
+        "n_agents": n_agents,
+    }
+    atomic_write_json(sweep_dir / "baseline.json", out)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="wmarl reproduce", description=__doc__.split("\n")[0])
+    p.add_argument("--demo", action="store_true", help="demo scale (train=demo, results/demo)")
+    p.add_argument("--name", default=None, help="results/<name> (default: paper or demo)")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="packs trained in parallel with Hydra's joblib launcher (default 1)",
+    )
+    p.add_argument("overrides", nargs="*", help="extra Hydra overrides for the sweep")
+    args = p.parse_args(argv)
+    scale = "demo" if args.demo else "paper"
+    name = args.name or scale
+    from omegaconf import OmegaConf
+
+    from warehouse_marl.cli import _hydra_main
+    from warehouse_marl.train.app import sweep_argv
+
+    overrides = [f"train={scale}", f"name={name}", *args.overrides]
+    if args.jobs > 1:
+        overrides += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}"]
+    t0 = time.perf_counter()
+    code = _hydra_main(sweep_argv(overrides))
+    if code:
+        return code
+    wall = time.perf_counter() - t0
+    sweep_dir = Path("results") / name
+    runs = sorted(d for d in sweep_dir.iterdir() if (d / "config.yaml").exists())
+    if not runs:
+        print(f"wmarl reproduce: no runs found under {sweep_dir}", file=sys.stderr)
+        return 2
+    cfg = OmegaConf.load(runs[0] / "config.yaml")
+    base = write_baseline(sweep_dir, cfg.env.layout, int(cfg.env.n_agents), int(cfg.env.max_steps))
+    print(f"baseline: BFS planner delivers {base['deliveries_per_episode']:.2f} pods per episode")
+    train_s = sum(json.loads((d / "summary.json").read_text()).get("wall_s", 0.0) for d in runs)
+    from warehouse_marl.analysis.cli import main as plot_main
+
+    extra = {
+        "wall_time_this_invocation_s": round(wall, 1),
+        "training_time_summed_over_runs_s": round(train_s, 1),
+        "command": "wmarl reproduce " + " ".join(argv or []),
+    }
+    (sweep_dir / "run_info.json").write_text(
+        json.dumps({"hardware": hardware(), "wall_time_s": wall, **extra}, indent=2) + "\n"
+    )
+    return plot_main([str(sweep_dir), "--report"])
