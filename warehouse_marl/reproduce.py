@@ -61,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="wmarl reproduce", description=__doc__.split("\n")[0])
     p.add_argument("--demo", action="store_true", help="demo scale (train=demo, results/demo)")
     p.add_argument("--name", default=None, help="results/<name> (default: paper or demo)")
+    p.add_argument("--results-dir", default="results", help="parent of <name> (default results)")
     p.add_argument(
         "--jobs",
         type=int,
@@ -76,7 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     from warehouse_marl.cli import _hydra_main
     from warehouse_marl.train.app import sweep_argv
 
-    overrides = [f"train={scale}", f"name={name}", *args.overrides]
+    overrides = [f"train={scale}", f"name={name}", f"results_dir={args.results_dir}",
+                 *args.overrides]
     if args.jobs > 1:
         overrides += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}"]
     t0 = time.perf_counter()
@@ -84,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     if code:
         return code
     wall = time.perf_counter() - t0
-    sweep_dir = Path("results") / name
+    sweep_dir = Path(args.results_dir) / name
     runs = sorted(d for d in sweep_dir.iterdir() if (d / "config.yaml").exists())
     if not runs:
         print(f"wmarl reproduce: no runs found under {sweep_dir}", file=sys.stderr)
@@ -93,14 +95,21 @@ def main(argv: list[str] | None = None) -> int:
     base = write_baseline(sweep_dir, cfg.env.layout, int(cfg.env.n_agents), int(cfg.env.max_steps))
     print(f"baseline: BFS planner delivers {base['deliveries_per_episode']:.2f} pods per episode")
     train_s = sum(json.loads((d / "summary.json").read_text()).get("wall_s", 0.0) for d in runs)
-    from warehouse_marl.analysis.cli import main as plot_main
+    from warehouse_marl.analysis import AnalysisError
+    from warehouse_marl.analysis.report import analyse, write_report
 
     extra = {
-        "wall_time_this_invocation_s": round(wall, 1),
-        "training_time_summed_over_runs_s": round(train_s, 1),
-        "command": "wmarl reproduce " + " ".join(argv or []),
+        "command": "wmarl reproduce " + " ".join(argv if argv is not None else sys.argv[2:]),
+        "training time summed over runs (s)": round(train_s, 1),
+        "packs ran in parallel": args.jobs,
+        "BFS planner baseline (deliveries / episode)": round(base["deliveries_per_episode"], 2),
     }
-    (sweep_dir / "run_info.json").write_text(
-        json.dumps({"hardware": hardware(), "wall_time_s": wall, **extra}, indent=2) + "\n"
-    )
-    return plot_main([str(sweep_dir), "--report"])
+    try:
+        result = analyse(sweep_dir, progress=print)
+        out = write_report(sweep_dir, sweep_dir / "report.md", hardware=hardware(),
+                           wall_time_s=wall, extra=extra, analysis=result, progress=print)
+    except AnalysisError as e:
+        print(f"wmarl reproduce: error: {e}", file=sys.stderr)
+        return 2
+    print(f"report: {out}")
+    return 0

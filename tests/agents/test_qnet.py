@@ -5,7 +5,7 @@ import pytest
 import torch
 from torch import nn
 
-from warehouse_marl.agents import BatchedQNet, network_seeds
+from warehouse_marl.agents import BatchedQNet, network_seeds, td_loss, td_loss_grad
 
 
 def _sequential(seed: int, sizes: list[int]) -> nn.Sequential:
@@ -54,7 +54,7 @@ def test_network_state_round_trip_and_copy() -> None:
     torch.testing.assert_close(seq(x), other(x[None])[0])
     target = net.copy()
     assert torch.equal(target.flat, net.flat) and target.flat.data_ptr() != net.flat.data_ptr()
-    assert not target.weights[0].requires_grad and net.weights[0].requires_grad
+    assert not target.weights[0].requires_grad
     with torch.no_grad():
         net.flat.add_(1.0)  # parameters are views of flat
     assert torch.equal(net.weights[0][0, 0], target.weights[0][0, 0] + 1.0)
@@ -76,3 +76,24 @@ def test_network_seeds() -> None:
     assert network_seeds([2], 3) == seeds[3:]  # a run's seeds do not depend on its pack
     assert network_seeds([1, 2], 3, share_params=True) == [seeds[0], seeds[3]]
     assert all(0 <= s < 2**63 for s in seeds)
+
+
+@pytest.mark.parametrize("kind", ["mse", "huber"])
+def test_backward_equals_autograd(kind: str) -> None:
+    """The hand-written backward gives autograd's gradients of the summed per-network losses."""
+    K, M = 3, 17
+    net = BatchedQNet(K, 9, 4, (8, 6), [0, 1, 2], input_scale=np.full(9, 0.5),
+                      requires_grad=True)
+    g = torch.Generator().manual_seed(0)
+    x = torch.randint(0, 5, (K, M, 9), generator=g).float()
+    a = torch.randint(0, 4, (K, M, 1), generator=g)
+    y = torch.randn(K, M, generator=g) * 3
+    q_sa = net(x).gather(2, a).squeeze(2)
+    grads = torch.autograd.grad(td_loss(q_sa, y, kind).sum(), net.params)  # type: ignore[arg-type]
+    with torch.no_grad():
+        acts = net.forward_train(x)
+        q_sa = acts[-1].gather(2, a).squeeze(2)
+        dq = torch.zeros_like(acts[-1]).scatter_(2, a, td_loss_grad(q_sa, y, kind).unsqueeze(2))
+        manual = net.backward(acts, dq)  # type: ignore[arg-type]
+    assert torch.equal(manual, net.flatten_grads(grads))
+    assert torch.all(manual[:, net.n_params :] == 0)

@@ -8,6 +8,7 @@ from .dqn import (
     clip_rows_,
     row_norm,
     td_loss,
+    td_loss_grad,
     td_target,
 )
 from .explore import linear_epsilon, select_actions
@@ -26,5 +27,6 @@ __all__ = [
     "row_norm",
     "select_actions",
     "td_loss",
+    "td_loss_grad",
     "td_target",
 ]

@@ -1,14 +1,14 @@
 """Independent Q-learning (DQN / Double DQN) for a pack of R runs x N agents, all networks stacked.
 
 Readable top to bottom like CleanRL's ``dqn.py``: ``td_target`` (eq. 7 / eq. 8), ``td_loss``
-(eq. 5), per-network gradient clipping, an elementwise Adam, and the ``BatchedDQN`` learner.
+(eq. 5) and its gradient, per-network gradient clipping, a stacked Adam, and the ``BatchedDQN``
+learner.
 
-Pack independence: every op below is either elementwise, a batched matmul, or a reduction *within*
-one network's row; the only sum across networks is the scalar loss that autograd starts from, whose
-gradient is exactly 1 per network. So a network trained in a pack is bitwise equal to the same
-network trained alone on CPU (``tests/agents/test_pack.py``). Elementwise ops are kept to plain
-``+ - * / sqrt`` (no fused ``addcmul``/``lerp``/``alpha=``) because those are correctly rounded in
-both the vectorised and the scalar-tail code paths, whichever a network's slice happens to fall in.
+Pack independence: every op is elementwise, a batched matmul, or a reduction *within* one network
+(over its minibatch or its parameter row); nothing mixes networks. So a network trained in a pack
+is bitwise equal to the same network trained alone on CPU (``tests/agents/test_pack.py``). Where a
+kernel has a SIMD body and a scalar tail that round differently (torch's fused Adam), the buffers
+are laid out so that no network's elements fall into a tail (rows padded to 64 floats).
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ class UpdateStats(NamedTuple):
 
 
 def _per_row(x: float | Tensor, like: Tensor) -> Tensor | float:
-    """A per-network ``[K]`` tensor broadcast against ``[K, B]``; scalars pass through."""
-    if isinstance(x, Tensor) and x.dim() > 0:
+    """A per-network ``[K]`` tensor broadcast against ``[K, B]``; scalars and ``[K, 1]`` pass."""
+    if isinstance(x, Tensor) and 0 < x.dim() < like.dim():
         return x.reshape(-1, *([1] * (like.dim() - 1)))
     return x
 
@@ -59,7 +59,7 @@ def td_target(
     difference between eq. 7 and eq. 8; ``gamma`` is a float or ``[K]``. ``terminated`` must be the
     true terminal flag: a time-limit truncation is not terminal and still bootstraps.
     """
-    not_done = 1.0 - terminated.float()
+    not_done = 1.0 - (terminated if terminated.is_floating_point() else terminated.float())
     boot = q_next_target.max(-1).values  # eq. 7: max_a' Q(s', a'; theta^-)
     if isinstance(double, Tensor) or double:
         if q_next_online is None:
@@ -81,6 +81,17 @@ def td_loss(q_sa: Tensor, target: Tensor, kind: LossKind = "mse") -> Tensor:
         return (d * d).mean(-1)  # eq. 5
     if kind == "huber":
         return F.smooth_l1_loss(q_sa, target, reduction="none").mean(-1)
+    raise ValueError(f"unknown loss {kind!r} (mse | huber)")
+
+
+def td_loss_grad(q_sa: Tensor, target: Tensor, kind: LossKind = "mse") -> Tensor:
+    """``d td_loss / d q_sa`` (same shape as ``q_sa``), as autograd computes it."""
+    d = q_sa - target
+    M = d.shape[-1]
+    if kind == "mse":
+        return d * (2.0 / M)  # d/dQ of eq. 5
+    if kind == "huber":
+        return d.clamp(-1.0, 1.0) * (1.0 / M)
     raise ValueError(f"unknown loss {kind!r} (mse | huber)")
 
 
@@ -109,10 +120,10 @@ class BatchedAdam:
     """Adam (Kingma & Ba 2015) with ``torch.optim.Adam``'s update (no weight decay / amsgrad) on a
     ``[K, P]`` parameter buffer, with a per-network learning rate ``lr [K]``.
 
-    Uses torch's fused Adam kernel (one pass over memory instead of ~12) called on the *rows*
-    (one tensor per network, grouped by learning rate), so a row's arithmetic depends on its own
-    length and the thread count only, never on K. Falls back to plain tensor ops with the same
-    operation order where the fused kernel is missing (torch < 2.4 on CPU).
+    Uses torch's fused Adam kernel (one pass over memory instead of ~12), one call per block of
+    consecutive rows sharing a learning rate (see ``_fused_groups`` for why results still do not
+    depend on K). Falls back to plain tensor ops where the fused kernel is missing (torch < 2.4 on
+    CPU); those agree with it to ~1 ulp, not bitwise, so a pack must not mix the two.
 
     Every ``flush_every`` steps, moments below ``FLUSH`` are set to 0: a moment whose gradient stays
     0 (dead ReLU units, constant-zero inputs) decays into subnormal floats and gets stuck there
@@ -145,6 +156,7 @@ class BatchedAdam:
         bounds = [0, *(np.flatnonzero(np.diff(self.lr)) + 1).tolist(), K]
         self._blocks = [(float(self.lr[a]), slice(a, b)) for a, b in itertools.pairwise(bounds)]
         self._rows = [(float(self.lr[k]), slice(k, k + 1)) for k in range(K)]
+        self._split_ok: dict[int, bool] = {}  # thread count -> blocks split on SIMD boundaries
 
     @torch.no_grad()
     def step(self, grad: Tensor) -> None:
@@ -160,25 +172,33 @@ class BatchedAdam:
     def _step_fused(self, grad: Tensor) -> None:
         b1, b2 = self.betas
         step = torch.tensor(float(self.t), device=self.param.device)
-        # The CPU kernel splits a tensor evenly over threads and runs a scalar tail (computed in
-        # double) after the last full SIMD vector of each chunk. Blocks are used when every split
-        # falls on a 16-float boundary (always for <= 2 threads: rows are multiples of 64 floats),
-        # so every element takes the SIMD path; otherwise one call per row keeps rows independent.
-        n_threads = torch.get_num_threads()
-        P = self.param.shape[1]
-        cuda = self.param.device.type == "cuda"
-        groups = self._blocks
-        if not cuda and not all(_even_split(sl.stop - sl.start, P, n_threads) for _, sl in groups):
-            groups = self._rows
-        for lr, sl in groups:
+        for lr, sl in self._fused_groups():
             torch._fused_adam_(
                 [self.param[sl]], [grad[sl]], [self.m[sl]], [self.v[sl]], [], [step],
                 lr=lr, beta1=b1, beta2=b2, weight_decay=0.0, eps=self.eps,
                 amsgrad=False, maximize=False,
             )
 
+    def _fused_groups(self) -> list[tuple[float, slice]]:
+        """The CPU kernel splits a tensor evenly over threads and runs a scalar tail (computed in
+        double) after the last full SIMD vector of each chunk. Blocks of rows are used when every
+        split falls on a 16-float boundary (always for <= 2 threads, as rows are multiples of 64
+        floats), so every element takes the SIMD path; otherwise one call per row keeps each
+        row's arithmetic independent of K. (CUDA computes every element alike.)"""
+        if self.param.device.type == "cuda":
+            return self._blocks
+        n_threads = torch.get_num_threads()
+        ok = self._split_ok.get(n_threads)
+        if ok is None:
+            P = self.param.shape[1]
+            ok = all(_even_split(sl.stop - sl.start, P, n_threads) for _, sl in self._blocks)
+            self._split_ok[n_threads] = ok
+        return self._blocks if ok else self._rows
+
     def _step_plain(self, grad: Tensor) -> None:
-        """The fused kernel's arithmetic, op by op (plain ``+ - * / sqrt`` only)."""
+        """The fused kernel's formula, op by op, with plain ``+ - * / sqrt`` only: no
+        ``addcmul``/``lerp``/``alpha=``, whose SIMD body may use FMA where the scalar tail does
+        not."""
         b1, b2 = self.betas
         self.m.mul_(b1).add_(grad * (1 - b1))
         self.v.mul_(b2).add_(grad * grad * (1 - b2))
@@ -227,8 +247,12 @@ class BatchedDQN:
     ``tau``. Default ``max_grad_norm=10`` is EPyMARL's ``grad_norm_clip`` (CleanRL's dqn.py does not
     clip; pass ``None``); ``lr=0.0008`` and ``gamma=0.99`` are the paper's Table 1.
 
+    ``device``: ``"cpu"`` (default; bitwise pack independence is tested there), ``"cuda"``, or
+    ``"auto"`` (CUDA when available).
+
     The trainer calls ``act`` every env step, ``update(replay.sample(...))`` every train step and
     ``sync_target()`` every ``target_update`` steps (hard copy; Polyak averaging with ``tau < 1``).
+    It must store the true ``terminated`` flag (not ``done``): time-limit truncations bootstrap.
     """
 
     def __init__(
@@ -264,6 +288,8 @@ class BatchedDQN:
         self.seeds = [int(s) for s in seeds]
         self.loss_kind: LossKind = loss
         self.tau = tau
+        if device == "auto":
+            device = "cuda" if torch.cuda.is_available() else "cpu"
         self.device = dev = torch.device(device)
 
         def per_net(x: Any, name: str, dtype: torch.dtype) -> Tensor:
@@ -274,6 +300,7 @@ class BatchedDQN:
         self.double = per_net(double, "double", torch.bool)
         self.any_double = bool(self.double.any())
         self.gamma = per_net(gamma, "gamma", torch.float32)
+        self._double_col, self._gamma_col = self.double[:, None], self.gamma[:, None]  # [K, 1]
         self.max_grad_norm = None
         if max_grad_norm is not None:
             self.max_grad_norm = per_net(max_grad_norm, "max_grad_norm", torch.float32)
@@ -291,11 +318,13 @@ class BatchedDQN:
         n = self.nets_per_run
         return [r * n + j for r in runs for j in range(n)]
 
-    def _to_nets(self, x: Tensor) -> Tensor:
-        """``[R, B, N, ...]`` -> ``[R*N, B, ...]`` (``[R, B*N, ...]`` if shared)."""
+    def _to_nets(self, x: Tensor, dtype: torch.dtype) -> Tensor:
+        """``[R, B, N, ...]`` -> ``[R*N, B, ...]`` (``[R, B*N, ...]`` if shared), on the device."""
+        if x.dtype != dtype or x.device != self.device:
+            x = x.to(self.device, dtype)
         R, B, N = x.shape[:3]
-        if self.share_params:
-            return x.reshape(R, B * N, *x.shape[3:])
+        if self.share_params or N == 1:
+            return x.reshape(R * self.nets_per_run, B * N // self.nets_per_run, *x.shape[3:])
         return x.movedim(2, 1).reshape(R * N, B, *x.shape[3:])
 
     # --------------------------------------------------------------- acting
@@ -322,33 +351,35 @@ class BatchedDQN:
         return select_actions(q, eps, rngs)
 
     # ------------------------------------------------------------- learning
+    @torch.no_grad()
     def update(self, batch: dict[str, Tensor]) -> UpdateStats:
         """One gradient step of every network on its run's minibatch (``BatchedReplay.sample``:
         ``[R, B, N, ...]``)."""
-        dev = self.device
-        obs = self._to_nets(batch["obs"].to(dev, torch.float32))
-        next_obs = self._to_nets(batch["next_obs"].to(dev, torch.float32))
-        actions = self._to_nets(batch["actions"].to(dev, torch.int64))
-        rewards = self._to_nets(batch["rewards"].to(dev, torch.float32))
-        term = batch["terminated"].to(dev, torch.float32)  # [R, B], one flag for all agents
-        term = self._to_nets(term.unsqueeze(2).expand(*term.shape, self.N))
+        f32 = torch.float32
+        obs = self._to_nets(batch["obs"], f32)
+        next_obs = self._to_nets(batch["next_obs"], f32)
+        actions = self._to_nets(batch["actions"], torch.int64)
+        rewards = self._to_nets(batch["rewards"], f32)
+        term = batch["terminated"]  # [R, B]: one flag for all agents of an env
+        term = self._to_nets(term.unsqueeze(2).expand(*term.shape, self.N), f32)
 
-        with torch.no_grad():
-            q_next_target = self.target(next_obs)
-            q_next_online = self.online(next_obs) if self.any_double else None
-            double = self.double if self.any_double else False
-            y = td_target(rewards, term, q_next_target, q_next_online, self.gamma, double)
-        q_sa = self.online(obs).gather(2, actions.unsqueeze(2)).squeeze(2)
+        q_next_target = self.target(next_obs)
+        q_next_online = self.online(next_obs) if self.any_double else None
+        double = self._double_col if self.any_double else False
+        y = td_target(rewards, term, q_next_target, q_next_online, self._gamma_col, double)
+        acts = self.online.forward_train(obs)
+        idx = actions.unsqueeze(2)
+        q_sa = acts[-1].gather(2, idx).squeeze(2)
         loss = td_loss(q_sa, y, self.loss_kind)
-        # Summing gives every network's loss gradient 1, so the networks' gradients stay separate.
-        grads = torch.autograd.grad(loss.sum(), self.online.params)
-        grad = self.online.flatten_grads(grads)
+        # dL/dQ(s, .): nonzero at the taken action only; each network's from its own loss alone
+        dq_sa = td_loss_grad(q_sa, y, self.loss_kind).unsqueeze(2)
+        grad = self.online.backward(acts, torch.zeros_like(acts[-1]).scatter_(2, idx, dq_sa))
         if self.max_grad_norm is None:
             norm = row_norm(grad)
         else:
             norm = clip_rows_(grad, self.max_grad_norm)
         self.optim.step(grad)
-        return UpdateStats(loss.detach(), q_sa.detach().mean(1), norm)
+        return UpdateStats(loss, q_sa.mean(1), norm)
 
     @torch.no_grad()
     def sync_target(self, tau: float | None = None, runs: Sequence[int] | None = None) -> None:

@@ -32,7 +32,9 @@ def select_actions(
     if len(rngs) != R:
         raise ValueError(f"need one Generator per run: R={R}, got {len(rngs)}")
     eps = np.broadcast_to(np.asarray(eps, dtype=np.float64), (R,))
-    u = np.stack([rng.random((2, N)) for rng in rngs])  # [R, 2, N]
+    u = np.empty((R, 2, N))
+    for r, rng in enumerate(rngs):
+        rng.random(out=u[r])
     random_actions = np.minimum((u[:, 1] * A).astype(np.int64), A - 1)
     greedy = q.argmax(-1)
     return np.where(u[:, 0] < eps[:, None], random_actions, greedy)

@@ -48,8 +48,10 @@ class BatchedQNet:
     built right after ``torch.manual_seed(seeds[k])`` (see ``network_state``).
 
     ``input_scale`` (optional, ``[D]``) multiplies observations before the first layer (a fixed
-    normalisation, e.g. ``1 / max value`` per feature). Not an ``nn.Module`` on purpose: the
-    parameters are views of ``flat`` and must stay so (``.to()`` would break that); pass ``device``.
+    normalisation, e.g. ``1 / max value`` per feature). Gradients come from ``backward`` (no
+    autograd needed); ``requires_grad=True`` makes the parameter views autograd leaves as well.
+    Not an ``nn.Module`` on purpose: the parameters are views of ``flat`` and must stay so
+    (``.to()`` would break that); pass ``device``.
     """
 
     def __init__(
@@ -61,7 +63,7 @@ class BatchedQNet:
         seeds: Sequence[int] | None = None,
         *,
         input_scale: Sequence[float] | np.ndarray | Tensor | None = None,
-        requires_grad: bool = True,
+        requires_grad: bool = False,
         device: str | torch.device = "cpu",
     ) -> None:
         seeds = list(range(K)) if seeds is None else [int(s) for s in seeds]
@@ -81,6 +83,7 @@ class BatchedQNet:
             flat[k, : self.n_params] = self._init_row(seed)
         self.flat = flat.to(self.device)
         self.weights, self.biases = self._views(self.flat, requires_grad)
+        self._grad_pad = self.flat.new_zeros(K, self.row_size - self.n_params)
         self.input_scale: Tensor | None = None
         if input_scale is not None:
             scale = torch.as_tensor(np.asarray(input_scale, dtype=np.float32), device=self.device)
@@ -132,24 +135,45 @@ class BatchedQNet:
     def flatten_grads(self, grads: Sequence[Tensor]) -> Tensor:
         """Gradients in ``params`` order -> one ``[K, row_size]`` buffer laid out like ``flat``."""
         K = self.K
-        parts = [g.reshape(K, -1) for g in grads]
-        if self.row_size > self.n_params:
-            parts.append(grads[0].new_zeros(K, self.row_size - self.n_params))
-        return torch.cat(parts, dim=1)
+        return torch.cat([*(g.reshape(K, -1) for g in grads), self._grad_pad], dim=1)
 
     # ----------------------------------------------------------------- compute
     def forward(self, x: Tensor) -> Tensor:
         """``x [K, M, D] -> Q [K, M, A]``: network ``k`` sees only ``x[k]``."""
+        return self.forward_train(x)[-1]
+
+    __call__ = forward
+
+    def forward_train(self, x: Tensor) -> list[Tensor]:
+        """Forward pass keeping every layer's input for ``backward``: ``[x, h1, ..., Q]``."""
         if self.input_scale is not None:
             x = x * self.input_scale
+        acts = [x]
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = torch.baddbmm(b, x, w)
             if i < last:
-                x = torch.relu(x)
-        return x
+                x = x.relu_()
+            acts.append(x)
+        return acts
 
-    __call__ = forward
+    def backward(self, acts: list[Tensor], grad_q: Tensor) -> Tensor:
+        """Backpropagate ``dL/dQ [K, M, A]`` through the activations of ``forward_train``; returns
+        ``dL/dparams`` as a ``[K, row_size]`` buffer laid out like ``flat``.
+
+        Hand-written because autograd's per-node overhead is most of an update's time for small
+        MLPs; the ops are the ones autograd runs (``bmm``, batch sums, ``threshold_backward``), so
+        the gradients are identical to ``torch.autograd.grad`` (tested).
+        """
+        g = grad_q
+        grads: list[Tensor] = [g] * (2 * len(self.weights))
+        for i in range(len(self.weights) - 1, -1, -1):
+            grads[2 * i] = torch.bmm(acts[i].transpose(1, 2), g)  # dL/dW_i = h_i^T g
+            grads[2 * i + 1] = g.sum(1, keepdim=True)  # dL/db_i
+            if i > 0:
+                g = torch.bmm(g, self.weights[i].transpose(1, 2))  # dL/dh_i
+                g = torch.ops.aten.threshold_backward(g, acts[i], 0.0)  # ReLU'
+        return self.flatten_grads(grads)
 
     def copy(self, requires_grad: bool = False) -> BatchedQNet:
         """A separate pack with the same parameters (e.g. the target networks)."""
@@ -157,6 +181,7 @@ class BatchedQNet:
         new.__dict__.update(self.__dict__)
         new.flat = self.flat.detach().clone()
         new.weights, new.biases = new._views(new.flat, requires_grad)
+        new._grad_pad = self._grad_pad.clone()
         return new
 
     # ------------------------------------------------------ per-network access

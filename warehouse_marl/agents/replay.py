@@ -104,7 +104,9 @@ class BatchedReplay:
             raise ValueError("cannot sample from an empty replay buffer")
         if len(rngs) != self.R:
             raise ValueError(f"need one Generator per run: R={self.R}, got {len(rngs)}")
-        u = np.stack([rng.random(batch_size) for rng in rngs])
+        u = np.empty((self.R, batch_size))
+        for r, rng in enumerate(rngs):
+            rng.random(out=u[r])
         return np.minimum((u * self.size).astype(np.int64), self.size - 1)
 
     def sample(self, batch_size: int, rngs: Sequence[np.random.Generator]) -> dict[str, Tensor]:

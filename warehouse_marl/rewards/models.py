@@ -177,6 +177,10 @@ class RewardModel:
         ev = ev.astype(np.uint8)
         self._t += 1
         self._begun[:] = True
+        if not ev.any():
+            # Most steps raise no event: nothing is earned, the FSM does not move (hot path).
+            zero = np.zeros(shape, dtype=np.float32)
+            return RewardOut(zero, zero.copy(), np.zeros(shape, dtype=np.int64))
 
         delivered = ((ev & DELIVERED) != 0).astype(np.float64)
         task = split_delivery(self.max_reward * delivered, self.self_share, self.other_share)
@@ -195,12 +199,17 @@ class RewardModel:
             shaped.astype(np.float32), task.astype(np.float32), completed.astype(np.int64)
         )
 
-    def reset(self, env_mask: np.ndarray) -> None:
-        """A new episode starts in the masked envs; their m advances if they had stepped."""
+    def reset(self, env_mask: np.ndarray, count_episode: bool = True) -> None:
+        """A new episode starts in the masked envs; their m advances if they had stepped.
+
+        `count_episode=False` starts an episode that does not count towards m (evaluation on a
+        copy of the training model: it must price with the training episode's lambda^m).
+        """
         mask = np.asarray(env_mask, dtype=bool)
         if mask.shape != (self.n_envs,):
             raise ValueError(f"env_mask must have shape ({self.n_envs},), got {mask.shape}")
-        self._m += mask & self._begun
+        if count_episode:
+            self._m += mask & self._begun
         self._begun[mask] = False
         self._t[mask] = 0
         self.fsm.reset(mask)

@@ -233,7 +233,9 @@ def _train_lockstep(
     ]
 
     learner = make_learner([s.cfg for s in specs], env, device)
-    replay = BatchedReplay(R, int(a.buffer_size), N, env.obs_dim, device=device)
+    # observations are small non-negative ints (coordinates, flags): exact in uint8 below 256 cells
+    check = max(env.height, env.width) > 255
+    replay = BatchedReplay(R, int(a.buffer_size), N, env.obs_dim, check=check, device=device)
 
     # --- start or resume ------------------------------------------------------------------------
     ckpts = [c for _, c in group]
@@ -266,13 +268,21 @@ def _train_lockstep(
         _write_summary(run, "running", start)
 
     # --- the loop ---------------------------------------------------------------------------------
+    # plain ints: reading OmegaConf nodes inside the loop would cost more than the simulator step
+    eps_start, eps_end = float(a.eps_start), float(a.eps_end)
     eps_duration = max(1, int(float(a.eps_fraction) * T))
+    learning_starts, train_freq = int(a.learning_starts), int(a.train_freq)
+    target_update, batch_size = int(a.target_update), int(a.batch_size)
+    eval_every, ckpt_every = int(cfg0.train.eval_every), int(cfg0.train.checkpoint_every)
+    share = bool(a.share_params)
+    act_rngs = [run.act_rng for run in runs]
+    replay_rngs = [run.replay_rng for run in runs]
     bar = _progress_bar(R * T, R * start, progress, cfg0, R)
     t0 = time.perf_counter()
     last_deliv = np.zeros(R)
     for t in range(start, T):
-        eps = linear_epsilon(t, float(a.eps_start), float(a.eps_end), eps_duration)
-        actions = learner.act(obs, np.full(R, eps), [run.act_rng for run in runs])
+        eps = linear_epsilon(t, eps_start, eps_end, eps_duration)
+        actions = learner.act(obs, eps, act_rngs)
         next_obs, sim_r, terminated, truncated, info = env.step(actions)
         shaped = np.empty((R, N), dtype=np.float32)
         task = np.empty((R, N), dtype=np.float32)
@@ -290,13 +300,13 @@ def _train_lockstep(
         obs = next_obs
         step = t + 1
 
-        if step > int(a.learning_starts) and step % int(a.train_freq) == 0:
-            batch = replay.sample(int(a.batch_size), [run.replay_rng for run in runs])
+        if step > learning_starts and step % train_freq == 0:
+            batch = replay.sample(batch_size, replay_rngs)
             stats = learner.update(batch)
             loss_sum += stats.loss.cpu().numpy()
             q_sum += stats.q_mean.cpu().numpy()
             n_upd += 1
-        if step % int(a.target_update) == 0:
+        if step % target_update == 0:
             learner.sync_target()
 
         done = info["done"]
@@ -309,7 +319,7 @@ def _train_lockstep(
                 r, ks = run.r, _nets(learner, run.r)
                 rows = []
                 for i in range(N):
-                    k = ks.start + (0 if a.share_params else i)
+                    k = ks.start + (0 if share else i)
                     has = n_upd[r] > 0
                     rows.append(
                         (
@@ -335,9 +345,9 @@ def _train_lockstep(
             if bar is not None:
                 bar.set_postfix(episodes=runs[0].episode, deliveries=f"{last_deliv.mean():.2f}")
 
-        if step % int(cfg0.train.eval_every) == 0 or step == T:
+        if step % eval_every == 0 or step == T:
             _evaluate(runs, eval_env, learner, reward_groups, cfg0, step, N)
-        if step % int(cfg0.train.checkpoint_every) == 0 or step == T:
+        if step % ckpt_every == 0 or step == T:
             elapsed = time.perf_counter() - t0
             for run in runs:
                 run.wall_s += elapsed
@@ -453,7 +463,7 @@ def _evaluate(runs, eval_env, learner, reward_groups, cfg, step, N) -> None:
     obs = eval_env.reset(seed=[_seeds(run.eval_seed + step, 1)[0] for run in runs])
     models = [(idx, copy.deepcopy(m)) for idx, m in reward_groups]
     for idx, m in models:
-        m.reset(np.ones(len(idx), dtype=bool))
+        m.reset(np.ones(len(idx), dtype=bool), count_episode=False)  # price with training's m
     task = np.zeros((R, N))
     shaped = np.zeros((R, N))
     deliv = np.zeros((R, N))

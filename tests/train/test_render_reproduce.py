@@ -1,0 +1,37 @@
+"""`wmarl render` and `wmarl reproduce` end to end on a tiny scale."""
+
+import json
+
+from PIL import Image
+
+
+def test_render_writes_a_gif_of_the_trained_policy(tmp_path, small_overrides, run_cli):
+    p = run_cli("train", *small_overrides, f"results_dir={tmp_path}", "train.total_steps=300")
+    assert p.returncode == 0, p.stderr
+    run_dir = next(d.parent for d in tmp_path.rglob("config.yaml"))
+    out = tmp_path / "policy.gif"
+    p = run_cli("render", str(run_dir), "--steps", "30", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    with Image.open(out) as im:
+        assert im.format == "GIF" and im.size[0] > 100
+
+
+def test_render_of_a_non_run_directory_is_a_clear_error(tmp_path, run_cli):
+    p = run_cli("render", str(tmp_path))
+    assert p.returncode == 2
+    assert "not a run directory" in p.stderr
+
+
+def test_reproduce_runs_sweep_baseline_plots_and_report(tmp_path, small_overrides, run_cli):
+    p = run_cli(
+        "reproduce", "--demo", "--name", "r", "--results-dir", str(tmp_path),
+        *small_overrides, "train.total_steps=600", "seed=0,1", timeout=600,
+    )
+    assert p.returncode == 0, p.stderr[-3000:]
+    d = tmp_path / "r"
+    base = json.loads((d / "baseline.json").read_text())
+    assert base["deliveries_per_episode"] > 1  # the scripted planner delivers in the layout
+    report = (d / "report.md").read_text()
+    assert "## The paper's claims" in report
+    assert (d / "summary.csv").exists()
+    assert (d / "figures" / "fig16_task.png").exists()

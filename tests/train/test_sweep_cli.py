@@ -1,0 +1,36 @@
+"""`wmarl sweep`: the grid is expanded, packed, launched through Hydra, and resumable."""
+
+import json
+
+import pytest
+
+
+def _done(run_dir):
+    return json.loads((run_dir / "summary.json").read_text())["status"] == "done"
+
+
+@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+def test_sweep_packs_runs_and_every_run_finishes(tmp_path, small_overrides, run_cli, launcher):
+    args = [
+        "sweep", *small_overrides, f"results_dir={tmp_path}", "name=sw", "train.total_steps=300",
+        "seed=0,1", "algo=dqn,ddqn", "reward=sparse", "sweep.pack_size=3",
+    ]
+    if launcher == "joblib":
+        args += ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
+    p = run_cli(*args)
+    assert p.returncode == 0, p.stderr
+    assert "4 runs in 2 pack(s)" in p.stdout
+    runs = sorted(d.name for d in (tmp_path / "sw").iterdir() if (d / "config.yaml").exists())
+    assert runs == ["ddqn-sparse-s0", "ddqn-sparse-s1", "dqn-sparse-s0", "dqn-sparse-s1"]
+    assert all(_done(tmp_path / "sw" / r) for r in runs)
+    # re-running the same sweep resumes: everything is already done, nothing is retrained
+    again = run_cli(*args)
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.count("already done") == 4
+
+
+def test_sweep_with_an_empty_axis_is_refused(tmp_path, run_cli):
+    p = run_cli("sweep", f"results_dir={tmp_path}", "sweep.grid.seed=[]")
+    assert p.returncode == 2
+    assert "sweep.grid.seed" in p.stderr
+    assert "Traceback" not in p.stderr
