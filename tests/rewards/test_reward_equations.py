@@ -9,7 +9,15 @@ from warehouse_marl.rewards import RewardConfig, make_reward_model
 from warehouse_marl.rewards.scripted import CYCLE, D, P, R, T, X, one, run, run_agent, total
 
 
+# The hand-computed numbers below use these tables, pinned here so that a change of the shipped
+# defaults (conf/reward/dual.yaml) does not change what the equations are checked with.
+HAND_RM1 = {"reach": 0.3, "pick": 0.3, "deliver": 0.3, "return": 0.1}
+HAND_RM2 = {"reach": 0.1, "pick": 0.1, "deliver": 0.5, "return": 0.3}
+
+
 def cfg(**kw) -> RewardConfig:
+    kw.setdefault("rm1", dict(HAND_RM1))
+    kw.setdefault("rm2", dict(HAND_RM2))
     return RewardConfig(**kw)
 
 

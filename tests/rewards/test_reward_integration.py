@@ -86,8 +86,13 @@ def test_bfs_shaped_reward_is_denser_early_and_decays_to_the_exempt_delivery():
     assert shaped[-1].sum() / deliveries[-1].sum() == pytest.approx(0.3, abs=0.01)
 
 
+# tables with a non-zero reach in both models, so that the switch shows in what a reach pays
+SWITCH_RM1 = {"reach": 0.3, "pick": 0.3, "deliver": 0.3, "return": 0.1}
+SWITCH_RM2 = {"reach": 0.1, "pick": 0.1, "deliver": 0.5, "return": 0.3}
+
+
 def test_bfs_under_the_paper_dual_model_switches_after_the_first_full_action():
-    shaped, task, comp, steps = rollout(RewardConfig(), 3)
+    shaped, task, comp, steps = rollout(RewardConfig(rm1=SWITCH_RM1, rm2=SWITCH_RM2), 3)
     assert comp[0].min() >= 1
     checked = {0: 0, 1: 0}
     for e in range(3):

@@ -145,7 +145,12 @@ def test_pick_and_drop_pays_nothing_after_the_first_time(model, relationship, fi
     m = make_reward_model(cfg, 1, 2)
     for f in first:
         m(one(2, 0, f), None)
-    reach = {"segmented": 0.2, "dual": 0.3, "two_stage": 0.0}[model]
+    table = {
+        "segmented": cfg.segments,
+        "dual": cfg.rm1,  # no completion yet in this episode: RM1 prices every segment
+        "two_stage": {"reach": 0.0, "deliver": 0.5, "return": 0.5},
+    }[model]
+    reach = table["reach"]
     paid = 0.0
     for flags in repeats:
         for f in flags:
@@ -156,7 +161,7 @@ def test_pick_and_drop_pays_nothing_after_the_first_time(model, relationship, fi
     reached_later = first == (P,) and any(R in flags for flags in repeats)
     assert np.isclose(paid, reach if reached_later else 0.0, atol=1e-7)
     # The cycle still pays its delivery and return once the shelf finally gets delivered.
-    expect = {"segmented": (0.4, 0.2), "dual": (0.3, 0.1), "two_stage": (0.5, 0.5)}[model]
+    expect = (table["deliver"], table["return"])
     if repeats and repeats[-1][-1] == X:
         m(one(2, 0, P), None)
     deliver = m(one(2, 0, D), None).shaped.sum()

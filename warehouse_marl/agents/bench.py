@@ -45,16 +45,16 @@ def _time_ms(fn: Callable[[], object], steps: int, warmup: int, windows: int = 5
     return best * 1e3
 
 
-def _filled_replay(K: int, obs_dim: int, n_actions: int, rows: int = 2048) -> BatchedReplay:
+def _filled_replay(R: int, N: int, obs_dim: int, n_actions: int, rows: int) -> BatchedReplay:
     rng = np.random.default_rng(0)
-    rep = BatchedReplay(K, rows, 1, obs_dim)
+    rep = BatchedReplay(R, rows, N, obs_dim)
     for _ in range(rows):
         rep.add(
-            rng.integers(0, 10, (K, 1, obs_dim)),
-            rng.integers(0, n_actions, (K, 1)),
-            rng.normal(size=(K, 1)),
-            rng.integers(0, 10, (K, 1, obs_dim)),
-            rng.random(K) < 0.01,
+            rng.integers(0, 10, (R, N, obs_dim)),
+            rng.integers(0, n_actions, (R, N)),
+            rng.normal(size=(R, N)),
+            rng.integers(0, 10, (R, N, obs_dim)),
+            rng.random(R) < 0.01,
         )
     return rep
 
@@ -73,17 +73,21 @@ def bench_update(
     device: str = "cpu",
     warmup: int = 10,
     replay_rows: int = 2048,
+    n_agents: int = 1,
 ) -> float:
-    """Milliseconds per ``BatchedDQN.update`` of ``K`` stacked networks (3 forwards with
-    ``double``, backward, per-network clipping, Adam); ``include_sample`` adds
+    """Milliseconds per ``BatchedDQN.update`` of ``K`` stacked networks (``K / n_agents`` runs;
+    3 forwards with ``double``, backward, per-network clipping, Adam); ``include_sample`` adds
     ``BatchedReplay.sample`` (from ``replay_rows`` filled rows). ``threads`` sets torch's thread
     count for the measurement."""
+    if K % n_agents:
+        raise ValueError(f"K={K} is not a multiple of n_agents={n_agents}")
+    R = K // n_agents
     with _threads(threads):
-        learner = BatchedDQN(K, 1, obs_dim, n_actions, list(range(K)), hidden=hidden,
+        learner = BatchedDQN(R, n_agents, obs_dim, n_actions, list(range(R)), hidden=hidden,
                              double=double, device=device)
-        rep = _filled_replay(K, obs_dim, n_actions, replay_rows)
+        rep = _filled_replay(R, n_agents, obs_dim, n_actions, replay_rows)
         rep.device = torch.device(device)
-        rngs = [np.random.default_rng(k) for k in range(K)]
+        rngs = [np.random.default_rng(r) for r in range(R)]
         if include_sample:
             def step() -> object:
                 return learner.update(rep.sample(batch, rngs))

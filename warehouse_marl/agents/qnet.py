@@ -84,6 +84,8 @@ class BatchedQNet:
         self.flat = flat.to(self.device)
         self.weights, self.biases = self._views(self.flat, requires_grad)
         self._grad_pad = self.flat.new_zeros(K, self.row_size - self.n_params)
+        self.grad = torch.zeros_like(self.flat)  # written by ``backward``; padding stays 0
+        self._grad_w, self._grad_b = self._views(self.grad, False)
         self.input_scale: Tensor | None = None
         if input_scale is not None:
             scale = torch.as_tensor(np.asarray(input_scale, dtype=np.float32), device=self.device)
@@ -159,21 +161,23 @@ class BatchedQNet:
 
     def backward(self, acts: list[Tensor], grad_q: Tensor) -> Tensor:
         """Backpropagate ``dL/dQ [K, M, A]`` through the activations of ``forward_train``; returns
-        ``dL/dparams`` as a ``[K, row_size]`` buffer laid out like ``flat``.
+        ``dL/dparams`` in ``self.grad`` (``[K, row_size]``, laid out like ``flat``; overwritten by
+        the next call).
 
         Hand-written because autograd's per-node overhead is most of an update's time for small
         MLPs; the ops are the ones autograd runs (``bmm``, batch sums, ``threshold_backward``), so
-        the gradients are identical to ``torch.autograd.grad`` (tested).
+        the gradients are identical to ``torch.autograd.grad`` (tested). Results are copied into
+        the views of ``self.grad`` (``bmm(out=)`` into a strided view, or ``torch.cat``, is
+        slower).
         """
         g = grad_q
-        grads: list[Tensor] = [g] * (2 * len(self.weights))
         for i in range(len(self.weights) - 1, -1, -1):
-            grads[2 * i] = torch.bmm(acts[i].transpose(1, 2), g)  # dL/dW_i = h_i^T g
-            grads[2 * i + 1] = g.sum(1, keepdim=True)  # dL/db_i
+            self._grad_w[i].copy_(torch.bmm(acts[i].transpose(1, 2), g))  # dL/dW_i = h_i^T g
+            torch.sum(g, 1, keepdim=True, out=self._grad_b[i])  # dL/db_i
             if i > 0:
                 g = torch.bmm(g, self.weights[i].transpose(1, 2))  # dL/dh_i
                 g = torch.ops.aten.threshold_backward(g, acts[i], 0.0)  # ReLU'
-        return self.flatten_grads(grads)
+        return self.grad
 
     def copy(self, requires_grad: bool = False) -> BatchedQNet:
         """A separate pack with the same parameters (e.g. the target networks)."""
@@ -182,6 +186,8 @@ class BatchedQNet:
         new.flat = self.flat.detach().clone()
         new.weights, new.biases = new._views(new.flat, requires_grad)
         new._grad_pad = self._grad_pad.clone()
+        new.grad = torch.zeros_like(new.flat)
+        new._grad_w, new._grad_b = new._views(new.grad, False)
         return new
 
     # ------------------------------------------------------ per-network access

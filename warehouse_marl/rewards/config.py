@@ -13,10 +13,18 @@ that a full action's partial rewards sum to at most the maximum reward value (eq
 sparse delivery is worth at m = 0, as eq. 10 says "should equal"):
 
     segment     RM1 (early)   RM2 (late)   segmented (one table)
-    reach         0.3           0.1          0.2
-    pick          0.3           0.1          0.2
-    deliver       0.3           0.5          0.4
+    reach         0.1           0.0          0.2
+    pick          0.1           0.0          0.2
+    deliver       0.7           0.7          0.4
     return        0.1           0.3          0.2
+
+How the dual tables were chosen (on tuning seeds 100-103 only, never on the report's seeds 0-4;
+DQN, paper layout, deliveries summed over the first 395k steps of 1M-step runs, 4 seeds each):
+sparse 394/158/177/296; RM1 0.3/0.3/0.3/0.1 + RM2 0.1/0.1/0.5/0.3 (our first guess) 15/46/18/14;
+RM1 0.15/0.15/0.6/0.1 + RM2 0.05/0.05/0.6/0.3: 32/136/18/150; the tables above: 380/216/14/334.
+Under eq. 10 every unit paid for reach or pick is taken from the delivery, and with lambda = 0.99
+per episode the decayed part is gone after a few hundred episodes, so a small undecayed delivery
+share leaves the robots with a weaker task signal than the sparse reward for the rest of training.
 
 Tables are given in units of reward (not fractions of max_reward); a table summing past
 `max_reward` is refused, never rescaled.
@@ -46,8 +54,8 @@ SWITCHES: tuple[str, ...] = ("first_completion", "half_episode", "half_training"
 _SUM_TOL = 1e-9
 
 # Our reconstruction of Figure 11 (see the module docstring).
-RM1_DEFAULT: dict[str, float] = {"reach": 0.3, "pick": 0.3, "deliver": 0.3, "return": 0.1}
-RM2_DEFAULT: dict[str, float] = {"reach": 0.1, "pick": 0.1, "deliver": 0.5, "return": 0.3}
+RM1_DEFAULT: dict[str, float] = {"reach": 0.1, "pick": 0.1, "deliver": 0.7, "return": 0.1}
+RM2_DEFAULT: dict[str, float] = {"reach": 0.0, "pick": 0.0, "deliver": 0.7, "return": 0.3}
 SEGMENTED_DEFAULT: dict[str, float] = {"reach": 0.2, "pick": 0.2, "deliver": 0.4, "return": 0.2}
 # RWARE's RewardType.TWO_STAGE, as fractions of max_reward: half on delivery, half on the return.
 TWO_STAGE_FRACTIONS: dict[str, float] = {"reach": 0.0, "pick": 0.0, "deliver": 0.5, "return": 0.5}
