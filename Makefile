@@ -37,7 +37,7 @@ bench: $(STAMP)
 	$(WMARL) bench train
 
 reproduce: $(STAMP)
-	$(WMARL) reproduce
+	$(WMARL) reproduce --jobs 2 sweep.pack_size=10
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

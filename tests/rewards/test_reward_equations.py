@@ -8,7 +8,6 @@ import pytest
 from warehouse_marl.rewards import RewardConfig, make_reward_model
 from warehouse_marl.rewards.scripted import CYCLE, D, P, R, T, X, one, run, run_agent, total
 
-
 # The hand-computed numbers below use these tables, pinned here so that a change of the shipped
 # defaults (conf/reward/dual.yaml) does not change what the equations are checked with.
 HAND_RM1 = {"reach": 0.3, "pick": 0.3, "deliver": 0.3, "return": 0.1}

@@ -19,9 +19,10 @@ sparse delivery is worth at m = 0, as eq. 10 says "should equal"):
     return        0.1           0.3          0.2
 
 How the dual tables were chosen (on tuning seeds 100-103 only, never on the report's seeds 0-4;
-DQN, paper layout, deliveries summed over the first 395k steps of 1M-step runs, 4 seeds each):
-sparse 394/158/177/296; RM1 0.3/0.3/0.3/0.1 + RM2 0.1/0.1/0.5/0.3 (our first guess) 15/46/18/14;
-RM1 0.15/0.15/0.6/0.1 + RM2 0.05/0.05/0.6/0.3: 32/136/18/150; the tables above: 380/216/14/334.
+DQN, paper layout, deliveries summed over the first 395k steps of 1M-step runs, seeds 100-103;
+`scripts/tune_dual.py`): sparse 395/158/179/298; RM1 0.3/0.3/0.3/0.1 + RM2 0.1/0.1/0.5/0.3 (our
+first guess) 15/46/18/14; RM1 0.15/0.15/0.6/0.1 + RM2 0.05/0.05/0.6/0.3: 32/136/18/152; the
+tables above: 381/216/14/338.
 Under eq. 10 every unit paid for reach or pick is taken from the delivery, and with lambda = 0.99
 per episode the decayed part is gone after a few hundred episodes, so a small undecayed delivery
 share leaves the robots with a weaker task signal than the sparse reward for the rest of training.
