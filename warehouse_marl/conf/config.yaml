@@ -25,6 +25,12 @@ sweep:
   pack_size: 20              # runs trained together in one process (1 = plain Hydra multirun)
 
 hydra:
+  help:
+    app_name: wmarl
+    header: |
+      wmarl train [overrides]: one run.  wmarl sweep [overrides]: sweep.grid, packed.
+      Examples: wmarl train algo=ddqn reward=dual seed=3 | wmarl sweep seed=0,1 train=demo
+      (base_* entries are the schemas behind each group, not options to pick)
   job:
     chdir: false
   # a run writes its own resolved config.yaml; Hydra's output dir would only duplicate it
