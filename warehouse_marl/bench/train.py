@@ -35,14 +35,6 @@ def _cfg(overrides: list[str]):
         return compose(config_name="config", overrides=overrides)
 
 
-def rware_layout_string(layout) -> str:
-    """Our layout in RWARE's string form (`x` shelf slot, `.` corridor, `g` goal)."""
-    rows = [["." if h else "x" for h in row] for row in layout.highway]
-    for x, y in layout.goals:
-        rows[y][x] = "g"
-    return "\n".join("".join(r) for r in rows)
-
-
 def reference_loop(cfg, steps: int, warmup: int, use_rware: bool = False) -> float:
     """CleanRL-style IQL: returns env-steps/s over `steps` timed steps after `warmup` steps."""
     a = cfg.algo
@@ -50,22 +42,9 @@ def reference_loop(cfg, steps: int, warmup: int, use_rware: bool = False) -> flo
     rng = np.random.default_rng(0)
     torch.manual_seed(0)
     if use_rware:
-        from rware.warehouse import RewardType, Warehouse
+        from warehouse_marl.bench.env import make_rware
 
-        layout = get_layout(cfg.env.layout)
-        env = Warehouse(
-            3,
-            8,
-            1,
-            N,
-            0,
-            1,
-            N,
-            None,
-            int(cfg.env.max_steps),
-            RewardType.INDIVIDUAL,
-            layout=rware_layout_string(layout),
-        )
+        env = make_rware(get_layout(cfg.env.layout), str(cfg.env.layout), N, int(cfg.env.max_steps))
         obs, _ = env.reset(seed=0)
         obs = np.stack(obs)
 
