@@ -110,3 +110,28 @@ def test_bfs_under_the_paper_dual_model_switches_after_the_first_full_action():
     assert checked[0] >= 6 and checked[1] >= 6, checked
     # Mixed relationship: every delivery pays the team the whole delivery value of its cycle.
     assert np.all(shaped > 0) and np.all(task > 0)
+
+
+def test_bfs_under_the_shipped_dual_config_earns_every_segment_of_its_first_cycle_in_order():
+    from hydra import compose, initialize_config_module
+
+    from warehouse_marl.config import register_configs
+
+    register_configs()
+    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
+        dual = compose(config_name="config", overrides=["reward=dual"]).reward
+    shaped, task, comp, steps = rollout(dual, 1)
+    assert comp.min() >= 1
+    rm1 = dict(dual.rm1)
+    for agent in range(2):
+        order = []
+        for _, ev, sh, _ in steps:
+            own = [s for flag, s in SEG_OF.items() if ev[agent] & flag]
+            if own and sh[agent] > 0:
+                order.append(own[0])
+            if ev[agent] & RETURNED:
+                break  # the first full action: RM2 prices the next cycles
+        # reach may be skipped (a robot that spawned under a requested shelf), the rest in order
+        assert order in ([0, 1, 2, 3], [1, 2, 3]), order
+        first_reach = next(sh[agent] for _, ev, sh, _ in steps if ev[agent] & REACHED)
+        assert first_reach == pytest.approx(rm1["reach"])  # m = 0: no decay yet
