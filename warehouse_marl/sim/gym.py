@@ -27,6 +27,24 @@ ENV_IDS: list[str] = []
 _MAX_REGISTERED_AGENTS = 10
 
 
+def single_core(
+    layout: str, n_agents: int | None, render_mode: str | None, metadata: dict, core_kwargs: dict
+) -> VecWarehouse:
+    """The one-env, no-auto-reset core behind the gymnasium and PettingZoo wrappers."""
+    if render_mode is not None and render_mode not in metadata["render_modes"]:
+        raise ValueError(
+            f"render_mode {render_mode!r} not supported; use one of "
+            f"{metadata['render_modes']} or None"
+        )
+    for fixed in ("n_envs", "autoreset"):
+        if fixed in core_kwargs:
+            raise TypeError(f"{fixed} is fixed here (one env, no auto-reset); use VecWarehouse")
+    lay = get_layout(layout)
+    if n_agents is None:
+        n_agents = lay.default_agents or 2
+    return VecWarehouse(lay, int(n_agents), n_envs=1, autoreset=False, **core_kwargs)
+
+
 def observation_bounds(env: VecWarehouse) -> tuple[np.ndarray, np.ndarray]:
     """Finite `(low, high)` of one robot's observation row `[D]`.
 
@@ -58,19 +76,8 @@ class WarehouseEnv(gymnasium.Env):
         cell_px: int = 32,
         **core_kwargs: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode {render_mode!r} not supported; use one of "
-                f"{self.metadata['render_modes']} or None"
-            )
-        for fixed in ("n_envs", "autoreset"):
-            if fixed in core_kwargs:
-                raise TypeError(f"{fixed} is fixed here (one env, no auto-reset); use VecWarehouse")
-        lay = get_layout(layout)
-        if n_agents is None:
-            n_agents = lay.default_agents or 2
-        self.core = VecWarehouse(lay, int(n_agents), n_envs=1, autoreset=False, **core_kwargs)
-        self.n_agents = int(n_agents)
+        self.core = single_core(layout, n_agents, render_mode, self.metadata, core_kwargs)
+        self.n_agents = int(self.core.n_agents)
         self.render_mode = render_mode
         self.cell_px = int(cell_px)
         low, high = observation_bounds(self.core)

@@ -38,9 +38,7 @@ def _env_class() -> type:
     from gymnasium import spaces
     from pettingzoo import ParallelEnv
 
-    from .core import VecWarehouse
-    from .gym import observation_bounds
-    from .layout import get_layout
+    from .gym import observation_bounds, single_core
     from .render import render_rgb
 
     class _WarehouseParallelEnv(ParallelEnv):
@@ -61,15 +59,8 @@ def _env_class() -> type:
             cell_px: int = 32,
             **core_kwargs: Any,
         ) -> None:
-            if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-                raise ValueError(f"render_mode {render_mode!r} not supported; use 'rgb_array'")
-            for fixed in ("n_envs", "autoreset"):
-                if fixed in core_kwargs:
-                    raise TypeError(f"{fixed} is fixed here (one env, no auto-reset)")
-            lay = get_layout(layout)
-            if n_agents is None:
-                n_agents = lay.default_agents or 2
-            self.core = VecWarehouse(lay, int(n_agents), n_envs=1, autoreset=False, **core_kwargs)
+            self.core = single_core(layout, n_agents, render_mode, self.metadata, core_kwargs)
+            n_agents = self.core.n_agents
             self.render_mode = render_mode
             self.cell_px = int(cell_px)
             self.possible_agents = [f"robot_{i}" for i in range(int(n_agents))]
