@@ -34,7 +34,7 @@ CANDIDATES = {
 
 
 def train(seeds: list[int], steps: int, out: Path) -> None:
-    from warehouse_marl.bench.train import _cfg
+    from warehouse_marl.config import compose_config
     from warehouse_marl.train.loop import RunSpec, train_pack
 
     specs = []
@@ -42,7 +42,7 @@ def train(seeds: list[int], steps: int, out: Path) -> None:
         if s in range(5):
             raise SystemExit("seeds 0-4 are the report's: tune on other seeds")
         for name, overrides in CANDIDATES.items():
-            cfg = _cfg(
+            cfg = compose_config(
                 ["algo=dqn", *overrides, f"seed={s}", f"results_dir={out.parent}",
                  f"name={out.name}", f"run={name}-s{s}", f"train.total_steps={steps}"]
             )

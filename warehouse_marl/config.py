@@ -97,6 +97,16 @@ class RunConfig:
     pack: int | None = None  # set by `wmarl sweep` on each launcher job
 
 
+def compose_config(overrides: list[str] | None = None):
+    """The run config `wmarl train <overrides>` would use, composed outside a Hydra app
+    (benchmarks, scripts, tests and `wmarl sweep`'s planning step)."""
+    from hydra import compose, initialize_config_module
+
+    register_configs()
+    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
+        return compose(config_name="config", overrides=list(overrides or []))
+
+
 def register_configs() -> None:
     """Put the schemas in Hydra's ConfigStore (idempotent)."""
     from hydra.core.config_store import ConfigStore

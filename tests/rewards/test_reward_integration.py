@@ -113,13 +113,9 @@ def test_bfs_under_the_paper_dual_model_switches_after_the_first_full_action():
 
 
 def test_bfs_under_the_shipped_dual_config_earns_every_segment_of_its_first_cycle_in_order():
-    from hydra import compose, initialize_config_module
+    from warehouse_marl.config import compose_config
 
-    from warehouse_marl.config import register_configs
-
-    register_configs()
-    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
-        dual = compose(config_name="config", overrides=["reward=dual"]).reward
+    dual = compose_config(["reward=dual"]).reward
     shaped, task, comp, steps = rollout(dual, 1)
     assert comp.min() >= 1
     rm1 = dict(dual.rm1)

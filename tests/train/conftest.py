@@ -7,9 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from hydra import compose, initialize_config_module
-
-from warehouse_marl.config import register_configs
+from warehouse_marl.config import compose_config
 
 # a short run that still exercises everything: learning, target syncs, eval, checkpoints, episodes
 SMALL = [
@@ -31,11 +29,7 @@ SMALL = [
 
 
 def make_cfg(tmp: Path, *overrides: str):
-    register_configs()
-    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
-        return compose(
-            config_name="config", overrides=[*SMALL, f"results_dir={tmp}", "name=t", *overrides]
-        )
+    return compose_config([*SMALL, f"results_dir={tmp}", "name=t", *overrides])
 
 
 def wmarl(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:

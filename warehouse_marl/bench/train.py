@@ -22,17 +22,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from warehouse_marl.config import compose_config
 from warehouse_marl.sim import VecWarehouse, get_layout
-
-
-def _cfg(overrides: list[str]):
-    from hydra import compose, initialize_config_module
-
-    from warehouse_marl.config import register_configs
-
-    register_configs()
-    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
-        return compose(config_name="config", overrides=overrides)
 
 
 def reference_loop(cfg, steps: int, warmup: int, use_rware: bool = False) -> float:
@@ -143,7 +134,7 @@ def pack_throughput(cfg_overrides: list[str], R: int, steps: int, warmup: int) -
         specs = []
         for r in range(R):
             algo, reward = cases[r % 4]
-            cfg = _cfg(
+            cfg = compose_config(
                 [
                     f"algo={algo}",
                     f"reward={reward}",
@@ -173,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env=tiny algo.batch_size=64")
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
-    cfg = _cfg(args.overrides)
+    cfg = compose_config(args.overrides)
     packs = [int(x) for x in args.packs.split(",")]
     rows: list[tuple[str, float]] = []
 

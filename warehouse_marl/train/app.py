@@ -14,7 +14,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from warehouse_marl.config import register_configs
+from warehouse_marl.config import compose_config, register_configs
 from warehouse_marl.train.results import ResultsError, check_writable
 from warehouse_marl.train.sweep import SweepError, expand_grid, make_packs, split_cli_overrides
 
@@ -62,23 +62,20 @@ def hydra_app(cfg: DictConfig) -> None:
 
 def sweep_argv(argv: list[str]) -> list[str]:
     """Turn `wmarl sweep` arguments into the Hydra multirun command line over packs."""
-    from hydra import compose, initialize_config_module
-
     flags = [a for a in argv if a.startswith("-")]
     overrides = [a for a in argv if not a.startswith("-")]
     if any(f in ("-h", "--help", "--hydra-help") for f in flags):
         return flags
     plain = [o for o in overrides if not o.startswith(("hydra/", "hydra.", "+hydra"))]
-    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[o for o in plain if "," not in o])
-        grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True)
-        rest, grid = split_cli_overrides(overrides, grid)
-        try:
-            packs = make_packs(expand_grid(grid), int(cfg.sweep.pack_size))
-            check_writable(Path(cfg.results_dir) / cfg.name)
-        except (SweepError, ResultsError) as e:
-            print(f"wmarl: error: {e}", file=sys.stderr)
-            raise SystemExit(2) from None
+    cfg = compose_config([o for o in plain if "," not in o])
+    grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True)
+    rest, grid = split_cli_overrides(overrides, grid)
+    try:
+        packs = make_packs(expand_grid(grid), int(cfg.sweep.pack_size))
+        check_writable(Path(cfg.results_dir) / cfg.name)
+    except (SweepError, ResultsError) as e:
+        print(f"wmarl: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
     axes = ",".join(f"{k}:[{','.join(str(v) for v in vals)}]" for k, vals in grid.items())
     n_runs = sum(len(p) for p in packs)
     print(f"wmarl sweep: {n_runs} runs in {len(packs)} pack(s) of <= {cfg.sweep.pack_size}")
