@@ -52,6 +52,13 @@ class AlgoConfig:
     loss: str = "mse"  # eq. 5; "huber" as an option
     max_grad_norm: float = 10.0
     share_params: bool = False
+    # options beyond the paper (all off in dqn / ddqn); sources in conf/algo/*_plus.yaml
+    n_step: int = 1  # n-step return in eq. 7 / 8 (1 = the paper's one-step target)
+    dueling: bool = False  # dueling head Q = V + A - mean A (Wang et al. 2016)
+    layer_norm: bool = False  # LayerNorm after each hidden layer (Ba et al. 2016)
+    agent_id: bool = False  # one-hot robot index appended to the observation (EPyMARL)
+    normalize_obs: bool = False  # coordinates scaled to [0, 1] (the other features are 0/1)
+    adam_eps: float = 1e-8  # torch's Adam default
 
 
 @dataclass

@@ -75,6 +75,6 @@ def test_adam_rows_independent_and_flush() -> None:
 def test_learner_buffers_are_adam_rows() -> None:
     net = BatchedQNet(2, 5, 3, (4,), [0, 1])
     opt = BatchedAdam(net.flat, 1e-3)
-    before = net.weights[0].detach().clone()
+    before = net.p["w0"].detach().clone()
     opt.step(torch.ones_like(net.flat))
-    assert not torch.equal(net.weights[0], before)  # the layer views see the update
+    assert not torch.equal(net.p["w0"], before)  # the layer views see the update

@@ -1,11 +1,11 @@
-"""BatchedQNet: nn.Linear-equal init from each network's own seed, per-network access."""
+"""BatchedQNet: nn.Linear-equal init from each network's own seed, per-network access, options."""
 
 import numpy as np
 import pytest
 import torch
 from torch import nn
 
-from warehouse_marl.agents import BatchedQNet, network_seeds, td_loss, td_loss_grad
+from warehouse_marl.agents import BatchedQNet, network_seeds, td_loss
 
 
 def _sequential(seed: int, sizes: list[int]) -> nn.Sequential:
@@ -54,10 +54,10 @@ def test_network_state_round_trip_and_copy() -> None:
     torch.testing.assert_close(seq(x), other(x[None])[0])
     target = net.copy()
     assert torch.equal(target.flat, net.flat) and target.flat.data_ptr() != net.flat.data_ptr()
-    assert not target.weights[0].requires_grad
+    assert not target.p["w0"].requires_grad
     with torch.no_grad():
         net.flat.add_(1.0)  # parameters are views of flat
-    assert torch.equal(net.weights[0][0, 0], target.weights[0][0, 0] + 1.0)
+    assert torch.equal(net.p["w0"][0, 0], target.p["w0"][0, 0] + 1.0)
 
 
 def test_input_scale() -> None:
@@ -78,22 +78,54 @@ def test_network_seeds() -> None:
     assert all(0 <= s < 2**63 for s in seeds)
 
 
-@pytest.mark.parametrize("kind", ["mse", "huber"])
-def test_backward_equals_autograd(kind: str) -> None:
-    """The hand-written backward gives autograd's gradients of the summed per-network losses."""
-    K, M = 3, 17
-    net = BatchedQNet(K, 9, 4, (8, 6), [0, 1, 2], input_scale=np.full(9, 0.5),
-                      requires_grad=True)
+def _data(K: int, M: int, D: int, A: int):
     g = torch.Generator().manual_seed(0)
-    x = torch.randint(0, 5, (K, M, 9), generator=g).float()
-    a = torch.randint(0, 4, (K, M, 1), generator=g)
+    x = torch.randint(0, 5, (K, M, D), generator=g).float()
+    a = torch.randint(0, A, (K, M, 1), generator=g)
     y = torch.randn(K, M, generator=g) * 3
-    q_sa = net(x).gather(2, a).squeeze(2)
-    grads = torch.autograd.grad(td_loss(q_sa, y, kind).sum(), net.params)  # type: ignore[arg-type]
+    return x, a, y
+
+
+@pytest.mark.parametrize("kind", ["mse", "huber"])
+@pytest.mark.parametrize(
+    "opts", [{}, {"dueling": True}, {"layer_norm": True}, {"dueling": True, "layer_norm": True}]
+)
+def test_loss_grad_is_per_network(kind: str, opts: dict) -> None:
+    """Each network's gradient row is its own loss's gradient: the same as that network alone."""
+    K, M = 3, 17
+    net = BatchedQNet(
+        K, 9, 4, (8, 6), [0, 1, 2], input_scale=np.full(9, 0.5), requires_grad=True, **opts
+    )
+    x, a, y = _data(K, M, 9, 4)
+    grad = net.loss_grad(td_loss(net(x).gather(2, a).squeeze(2), y, kind))
+    assert grad.shape == (K, net.row_size) and torch.all(grad[:, net.n_params :] == 0)
+    alone = BatchedQNet(
+        1, 9, 4, (8, 6), [1], input_scale=np.full(9, 0.5), requires_grad=True, **opts
+    )
+    g1 = alone.loss_grad(td_loss(alone(x[1:2]).gather(2, a[1:2]).squeeze(2), y[1:2], kind))
+    assert torch.equal(grad[1], g1[0])
+    assert not torch.equal(grad[0], grad[1])
+
+
+def test_dueling_and_layer_norm_follow_their_formulas() -> None:
+    K, M, D, A = 2, 5, 6, 4
+    x, _, _ = _data(K, M, D, A)
+    plain = BatchedQNet(K, D, A, (8,), [0, 1])
+    duel = BatchedQNet(K, D, A, (8,), [0, 1], dueling=True)
+    # same hidden layer (drawn first from the same seed); V head then A head
+    assert torch.equal(duel.p["w0"], plain.p["w0"])
+    h = torch.baddbmm(duel.p["b0"], x, duel.p["w0"]).relu()
+    v = torch.baddbmm(duel.p["b1"], h, duel.p["w1"])
+    adv = torch.baddbmm(duel.p["b2"], h, duel.p["w2"])
+    q = duel(x)
+    torch.testing.assert_close(q, v + adv - adv.mean(-1, keepdim=True))
+    torch.testing.assert_close(q.mean(-1, keepdim=True), v)  # eq. 9: V is the mean of Q
+    ln = BatchedQNet(K, D, A, (8,), [0, 1], layer_norm=True)
     with torch.no_grad():
-        acts = net.forward_train(x)
-        q_sa = acts[-1].gather(2, a).squeeze(2)
-        dq = torch.zeros_like(acts[-1]).scatter_(2, a, td_loss_grad(q_sa, y, kind).unsqueeze(2))
-        manual = net.backward(acts, dq)  # type: ignore[arg-type]
-    assert torch.equal(manual, net.flatten_grads(grads))
-    assert torch.all(manual[:, net.n_params :] == 0)
+        ln.p["g0"][1] = 2.0
+    ref = nn.LayerNorm(8)
+    h = ref(torch.baddbmm(ln.p["b0"], x, ln.p["w0"])[1])
+    expected = (2.0 * h).relu() @ ln.p["w1"][1] + ln.p["b1"][1]
+    torch.testing.assert_close(ln(x)[1], expected)
+    with pytest.raises(ValueError, match="nn.Sequential"):
+        ln.network_state(0)

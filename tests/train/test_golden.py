@@ -44,7 +44,6 @@ def train_golden(tmp: Path) -> dict[str, dict[str, str]]:
     }
 
 
-
 def test_fixed_runs_reproduce_the_golden_csvs_byte_for_byte(tmp_path):
     out = train_golden(tmp_path)
     assert len(out) == len(RUNS)

@@ -6,9 +6,9 @@ from .dqn import (
     BatchedDQN,
     UpdateStats,
     clip_rows_,
+    n_step_return,
     row_norm,
     td_loss,
-    td_loss_grad,
     td_target,
 )
 from .explore import linear_epsilon, select_actions
@@ -22,11 +22,11 @@ __all__ = [
     "BatchedReplay",
     "UpdateStats",
     "clip_rows_",
+    "n_step_return",
     "linear_epsilon",
     "network_seeds",
     "row_norm",
     "select_actions",
     "td_loss",
-    "td_loss_grad",
     "td_target",
 ]

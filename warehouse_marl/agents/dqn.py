@@ -1,8 +1,8 @@
 """Independent Q-learning (DQN / Double DQN) for a pack of R runs x N agents, all networks stacked.
 
-Readable top to bottom like CleanRL's ``dqn.py``: ``td_target`` (eq. 7 / eq. 8), ``td_loss``
-(eq. 5) and its gradient, per-network gradient clipping, a stacked Adam, and the ``BatchedDQN``
-learner.
+Readable top to bottom like CleanRL's ``dqn.py``: ``td_target`` (eq. 7 / eq. 8, on the n-step
+return when ``n_step > 1``), ``td_loss`` (eq. 5), per-network gradient clipping, a stacked Adam, and
+the ``BatchedDQN`` learner.
 
 Pack independence: every op is elementwise, a batched matmul, or a reduction *within* one network
 (over its minibatch or its parameter row); nothing mixes networks. So a network trained in a pack
@@ -73,6 +73,16 @@ def td_target(
     return reward + _per_row(gamma, boot) * not_done * boot
 
 
+def n_step_return(rewards: Tensor, steps: Tensor, gamma: Tensor) -> tuple[Tensor, Tensor]:
+    """The n-step return ``sum_{j<k} gamma^j r_{t+j}`` ``[K, B]`` and its bootstrap discount
+    ``gamma^k`` from ``rewards [K, B, n]`` (zero past the ``k = steps [K, B]`` steps used: the
+    episode's end or the newest transition) and ``gamma [K, 1]``: eq. 7 / 8 then read
+    ``y = R^(n) + gamma^k (1 - terminated_{t+k-1}) max_a' Q(s_{t+k}, a')`` (Sutton & Barto 7.1)."""
+    n = rewards.shape[-1]
+    powers = gamma.unsqueeze(-1) ** torch.arange(n, device=rewards.device, dtype=rewards.dtype)
+    return (rewards * powers).sum(-1), gamma**steps
+
+
 def td_loss(q_sa: Tensor, target: Tensor, kind: LossKind = "mse") -> Tensor:
     """Per-network loss ``[K]``: mean over the minibatch (last dim) of the squared TD error
     (eq. 5), or of the Huber / smooth-L1 loss (delta 1, as in Mnih et al. 2015's error clipping)."""
@@ -81,17 +91,6 @@ def td_loss(q_sa: Tensor, target: Tensor, kind: LossKind = "mse") -> Tensor:
         return (d * d).mean(-1)  # eq. 5
     if kind == "huber":
         return F.smooth_l1_loss(q_sa, target, reduction="none").mean(-1)
-    raise ValueError(f"unknown loss {kind!r} (mse | huber)")
-
-
-def td_loss_grad(q_sa: Tensor, target: Tensor, kind: LossKind = "mse") -> Tensor:
-    """``d td_loss / d q_sa`` (same shape as ``q_sa``), as autograd computes it."""
-    d = q_sa - target
-    M = d.shape[-1]
-    if kind == "mse":
-        return d * (2.0 / M)  # d/dQ of eq. 5
-    if kind == "huber":
-        return d.clamp(-1.0, 1.0) * (1.0 / M)
     raise ValueError(f"unknown loss {kind!r} (mse | huber)")
 
 
@@ -174,9 +173,19 @@ class BatchedAdam:
         step = torch.tensor(float(self.t), device=self.param.device)
         for lr, sl in self._fused_groups():
             torch._fused_adam_(
-                [self.param[sl]], [grad[sl]], [self.m[sl]], [self.v[sl]], [], [step],
-                lr=lr, beta1=b1, beta2=b2, weight_decay=0.0, eps=self.eps,
-                amsgrad=False, maximize=False,
+                [self.param[sl]],
+                [grad[sl]],
+                [self.m[sl]],
+                [self.v[sl]],
+                [],
+                [step],
+                lr=lr,
+                beta1=b1,
+                beta2=b2,
+                weight_decay=0.0,
+                eps=self.eps,
+                amsgrad=False,
+                maximize=False,
             )
 
     def _fused_groups(self) -> list[tuple[float, slice]]:
@@ -222,8 +231,19 @@ def _fused_adam_available(device: torch.device) -> bool:
         z = [torch.zeros(16, device=device) for _ in range(4)]
         one = torch.tensor(1.0, device=device)
         torch._fused_adam_(
-            [z[0]], [z[1]], [z[2]], [z[3]], [], [one], lr=1e-3, beta1=0.9, beta2=0.999,
-            weight_decay=0.0, eps=1e-8, amsgrad=False, maximize=False,
+            [z[0]],
+            [z[1]],
+            [z[2]],
+            [z[3]],
+            [],
+            [one],
+            lr=1e-3,
+            beta1=0.9,
+            beta2=0.999,
+            weight_decay=0.0,
+            eps=1e-8,
+            amsgrad=False,
+            maximize=False,
         )
     except (AttributeError, RuntimeError, NotImplementedError):
         return False
@@ -273,6 +293,9 @@ class BatchedDQN:
         adam_eps: float = 1e-8,
         tau: float = 1.0,
         share_params: bool = False,
+        agent_id: bool = False,
+        dueling: bool = False,
+        layer_norm: bool = False,
         input_scale: Sequence[float] | np.ndarray | None = None,
         device: str | torch.device = "cpu",
     ) -> None:
@@ -294,8 +317,11 @@ class BatchedDQN:
 
         def per_net(x: Any, name: str, dtype: torch.dtype) -> Tensor:
             vals = np.repeat(_per_run(x, R, name), self.nets_per_run)
-            return torch.as_tensor(vals.astype(np.float64 if dtype.is_floating_point else bool),
-                                   dtype=dtype, device=dev)
+            return torch.as_tensor(
+                vals.astype(np.float64 if dtype.is_floating_point else bool),
+                dtype=dtype,
+                device=dev,
+            )
 
         self.double = per_net(double, "double", torch.bool)
         self.any_double = bool(self.double.any())
@@ -304,9 +330,26 @@ class BatchedDQN:
         self.max_grad_norm = None
         if max_grad_norm is not None:
             self.max_grad_norm = per_net(max_grad_norm, "max_grad_norm", torch.float32)
+        # agent id: a one-hot of the robot's index appended to its observation (EPyMARL's
+        # obs_agent_id), so one shared network can act differently per robot
+        self.agent_id = bool(agent_id)
+        self._eye = torch.eye(N, device=dev) if self.agent_id else None
+        in_dim = obs_dim + (N if self.agent_id else 0)
+        if input_scale is not None and self.agent_id:
+            input_scale = np.concatenate(
+                [np.asarray(input_scale, np.float32), np.ones(N, np.float32)]
+            )
         self.online = BatchedQNet(
-            K, obs_dim, n_actions, hidden, network_seeds(self.seeds, N, share_params),
-            input_scale=input_scale, device=dev,
+            K,
+            in_dim,
+            n_actions,
+            hidden,
+            network_seeds(self.seeds, N, share_params),
+            dueling=dueling,
+            layer_norm=layer_norm,
+            input_scale=input_scale,
+            requires_grad=True,
+            device=dev,
         )
         self.target = self.online.copy(requires_grad=False)
         lr_net = np.repeat(_per_run(lr, R, "lr"), self.nets_per_run)
@@ -317,6 +360,12 @@ class BatchedDQN:
         """Network indices (rows of the stacked buffers) of the given runs."""
         n = self.nets_per_run
         return [r * n + j for r in runs for j in range(n)]
+
+    def _with_id(self, x: Tensor) -> Tensor:
+        """Observations ``[..., N, D]`` -> ``[..., N, D + N]`` with the agent one-hot (if on)."""
+        if not self.agent_id:
+            return x
+        return torch.cat([x, self._eye.expand(*x.shape[:-1], self.N)], dim=-1)
 
     def _to_nets(self, x: Tensor, dtype: torch.dtype) -> Tensor:
         """``[R, B, N, ...]`` -> ``[R*N, B, ...]`` (``[R, B*N, ...]`` if shared), on the device."""
@@ -332,7 +381,8 @@ class BatchedDQN:
     def q_values(self, obs: ArrayLike | Tensor) -> Tensor:
         """Online Q-values ``[R, N, A]`` for one observation per agent ``obs [R, N, D]``."""
         x = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
-        x = x.reshape(self.K, -1, self.obs_dim)  # [R*N, 1, D], or [R, N, D] when shared
+        x = self._with_id(x.reshape(self.R, self.N, self.obs_dim))
+        x = x.reshape(self.K, -1, self.online.obs_dim)  # [R*N, 1, D], or [R, N, D] when shared
         return self.online(x).reshape(self.R, self.N, self.n_actions)
 
     def act(
@@ -351,35 +401,39 @@ class BatchedDQN:
         return select_actions(q, eps, rngs)
 
     # ------------------------------------------------------------- learning
-    @torch.no_grad()
     def update(self, batch: dict[str, Tensor]) -> UpdateStats:
         """One gradient step of every network on its run's minibatch (``BatchedReplay.sample``:
-        ``[R, B, N, ...]``)."""
+        ``[R, B, N, ...]``; with n-step replay ``rewards [R, B, n, N]`` and ``steps [R, B]``)."""
         f32 = torch.float32
-        obs = self._to_nets(batch["obs"], f32)
-        next_obs = self._to_nets(batch["next_obs"], f32)
+        obs = self._to_nets(self._with_id(batch["obs"].to(self.device, f32)), f32)
+        next_obs = self._to_nets(self._with_id(batch["next_obs"].to(self.device, f32)), f32)
         actions = self._to_nets(batch["actions"], torch.int64)
-        rewards = self._to_nets(batch["rewards"], f32)
         term = batch["terminated"]  # [R, B]: one flag for all agents of an env
         term = self._to_nets(term.unsqueeze(2).expand(*term.shape, self.N), f32)
-
-        q_next_target = self.target(next_obs)
-        q_next_online = self.online(next_obs) if self.any_double else None
-        double = self._double_col if self.any_double else False
-        y = td_target(rewards, term, q_next_target, q_next_online, self._gamma_col, double)
-        acts = self.online.forward_train(obs)
-        idx = actions.unsqueeze(2)
-        q_sa = acts[-1].gather(2, idx).squeeze(2)
-        loss = td_loss(q_sa, y, self.loss_kind)
-        # dL/dQ(s, .): nonzero at the taken action only; each network's from its own loss alone
-        dq_sa = td_loss_grad(q_sa, y, self.loss_kind).unsqueeze(2)
-        grad = self.online.backward(acts, torch.zeros_like(acts[-1]).scatter_(2, idx, dq_sa))
-        if self.max_grad_norm is None:
-            norm = row_norm(grad)
+        if "steps" in batch:  # n-step: rewards [R, B, n, N] -> [K, B', n]
+            rewards = self._to_nets(batch["rewards"].movedim(2, 3), f32)
+            steps = batch["steps"]
+            steps = self._to_nets(steps.unsqueeze(2).expand(*steps.shape, self.N), f32)
+            rewards, gamma = n_step_return(rewards, steps, self._gamma_col)
         else:
-            norm = clip_rows_(grad, self.max_grad_norm)
-        self.optim.step(grad)
-        return UpdateStats(loss, q_sa.mean(1), norm)
+            rewards, gamma = self._to_nets(batch["rewards"], f32), self._gamma_col
+
+        with torch.no_grad():
+            q_next_target = self.target(next_obs)
+            q_next_online = self.online(next_obs) if self.any_double else None
+            double = self._double_col if self.any_double else False
+            y = td_target(rewards, term, q_next_target, q_next_online, gamma, double)
+        with torch.enable_grad():  # callers may be inside no_grad (benchmarks)
+            q_sa = self.online(obs).gather(2, actions.unsqueeze(2)).squeeze(2)
+            loss = td_loss(q_sa, y, self.loss_kind)  # eq. 5, per network
+        with torch.no_grad():
+            grad = self.online.loss_grad(loss)
+            if self.max_grad_norm is None:
+                norm = row_norm(grad)
+            else:
+                norm = clip_rows_(grad, self.max_grad_norm)
+            self.optim.step(grad)
+        return UpdateStats(loss.detach(), q_sa.detach().mean(1), norm)
 
     @torch.no_grad()
     def sync_target(self, tau: float | None = None, runs: Sequence[int] | None = None) -> None:
@@ -416,6 +470,14 @@ class BatchedDQN:
             "n_agents": self.N,
             "share_params": self.share_params,
             "layer_sizes": self.online.layer_sizes,
+            "net_options": self._net_options(),
+        }
+
+    def _net_options(self) -> dict[str, bool]:
+        return {
+            "dueling": self.online.dueling,
+            "layer_norm": self.online.layer_norm,
+            "agent_id": self.agent_id,
         }
 
     @torch.no_grad()
@@ -423,6 +485,8 @@ class BatchedDQN:
         """Restore ``state_dict`` into all runs, or into ``runs`` of this pack (in order)."""
         if [tuple(s) for s in state["layer_sizes"]] != self.online.layer_sizes:
             raise ValueError(f"network shape mismatch: {state['layer_sizes']}")
+        if state.get("net_options", self._net_options()) != self._net_options():
+            raise ValueError(f"network options mismatch: {state['net_options']}")
         if state["n_agents"] != self.N or state["share_params"] != self.share_params:
             raise ValueError("n_agents / share_params mismatch")
         rows = slice(None) if runs is None else self.run_rows(runs)

@@ -8,13 +8,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
-def linear_epsilon(step: int, start: float, end: float, duration: float) -> float:
+def linear_epsilon(step: int, start, end, duration):
     """CleanRL's ``linear_schedule``: ``start`` -> ``end`` linearly over ``duration`` steps, then
-    ``end``."""
-    if duration <= 0:
-        return float(end)
-    frac = min(max(step, 0) / duration, 1.0)
-    return float(start + frac * (end - start))
+    ``end``. Scalars give a float; arrays (one schedule per run) give an array."""
+    start, end, duration = np.asarray(start, float), np.asarray(end, float), np.asarray(duration)
+    frac = np.minimum(max(step, 0) / np.maximum(duration, 1e-300), 1.0)
+    eps = np.where(duration <= 0, end, start + frac * (end - start))
+    return float(eps) if eps.ndim == 0 else eps
 
 
 def select_actions(

@@ -1,9 +1,25 @@
-"""K independent MLP Q-networks stored in one flat, stacked parameter buffer.
+"""K independent Q-networks in one flat, stacked parameter buffer, differentiated by autograd.
 
-Network ``k`` owns row ``k`` of ``flat [K, P]``; the layer weights ``[K, in, out]`` and biases
-``[K, 1, out]`` are views into it. One row per network makes everything the learner does per network
-(gradient norm, clipping, Adam, target copies, checkpoints) a single elementwise or row-wise op
-with no reduction across networks, so a network's numbers never depend on what it is packed with.
+Network ``k`` owns row ``k`` of ``flat [K, P]``; every parameter (layer weights ``[K, in, out]``,
+biases and LayerNorm gains ``[K, 1, out]``) is a view into it. One row per network makes everything
+the learner does per network (gradient norm, clipping, Adam, target copies, checkpoints) a single
+elementwise or row-wise op with no reduction across networks, so a network's numbers never depend
+on what it is packed with.
+
+The network (``hidden`` widths, ReLU)::
+
+    h = x * input_scale                                  optional fixed input normalisation
+    h = relu(LN(h W_i + b_i))  for each hidden layer     LN with ``layer_norm`` (Ba et al. 2016)
+    Q = h W_q + b_q                                       plain head
+    Q = V(h) + A(h) - mean_a A(h, a)                      ``dueling`` (Wang et al. 2016, eq. 9)
+
+Gradients come from autograd on the parameter views (``loss_grad``). Until this module had options
+it used a hand-written backward; measured side by side in one process (one core, 40 stacked 64x64
+nets, batch 32, the pack of 20 of ``wmarl bench train``) autograd was as fast (0.9x-1.1x of the
+hand-written time; the hand-written one only won for packs of 1-2 networks, where the update is a
+small part of a step), so the simpler autograd version stays (``scripts/bench_backward.py``
+measured it; numbers in ``docs/learning.md``). The gradients are the same ops autograd ran for the
+hand-written version's equality test, so results did not change.
 """
 
 from __future__ import annotations
@@ -13,11 +29,13 @@ from collections.abc import Sequence
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 # Rows are padded to a multiple of this many floats (256 bytes): every network's slice then has the
-# same memory alignment, and per-row reductions split into fixed chunks (see ``row_sq_norm``).
+# same memory alignment, and per-row reductions split into fixed chunks (see ``dqn.row_norm``).
 ROW_ALIGN = 64
+LN_EPS = 1e-5  # nn.LayerNorm's default
 
 _SEED_SALT = 0x51_4E_45_54  # "QNET": keeps network seeds apart from other streams of a run seed
 
@@ -39,17 +57,17 @@ def _padded(n: int) -> int:
 
 
 class BatchedQNet:
-    """``K`` MLPs ``obs_dim -> hidden... -> n_actions`` (ReLU), evaluated with one ``baddbmm``
-    per layer: ``forward(x [K, M, D]) -> [K, M, A]``.
+    """``K`` Q-networks ``obs_dim -> hidden... -> n_actions``: ``forward(x [K, M, D])`` gives
+    ``Q [K, M, A]``, one ``baddbmm`` per layer.
 
-    Each network is initialised like ``nn.Linear``'s default (Kaiming-uniform weights, uniform
-    biases, bound ``1/sqrt(fan_in)``) from ``torch.Generator().manual_seed(seeds[k])``, in the order
-    ``nn.Sequential`` would draw them, so slice ``k`` equals an ``nn.Sequential`` of ``nn.Linear``
-    built right after ``torch.manual_seed(seeds[k])`` (see ``network_state``).
+    Linear layers are initialised like ``nn.Linear``'s default (Kaiming-uniform weights, uniform
+    biases, bound ``1/sqrt(fan_in)``) from ``torch.Generator().manual_seed(seeds[k])``, in layer
+    order (hidden layers, then the value head and the advantage head when ``dueling``); LayerNorm
+    gains start at 1 and biases at 0. Without options, slice ``k`` equals an ``nn.Sequential`` of
+    ``nn.Linear`` built right after ``torch.manual_seed(seeds[k])`` (see ``network_state``).
 
-    ``input_scale`` (optional, ``[D]``) multiplies observations before the first layer (a fixed
-    normalisation, e.g. ``1 / max value`` per feature). Gradients come from ``backward`` (no
-    autograd needed); ``requires_grad=True`` makes the parameter views autograd leaves as well.
+    ``input_scale`` (optional, ``[D]``) multiplies observations before the first layer.
+    ``requires_grad=True`` makes the parameter views autograd leaves (the online networks).
     Not an ``nn.Module`` on purpose: the parameters are views of ``flat`` and must stay so
     (``.to()`` would break that); pass ``device``.
     """
@@ -62,6 +80,8 @@ class BatchedQNet:
         hidden: Sequence[int] = (64, 64),
         seeds: Sequence[int] | None = None,
         *,
+        dueling: bool = False,
+        layer_norm: bool = False,
         input_scale: Sequence[float] | np.ndarray | Tensor | None = None,
         requires_grad: bool = False,
         device: str | torch.device = "cpu",
@@ -71,21 +91,29 @@ class BatchedQNet:
             raise ValueError(f"need one seed per network: K={K}, got {len(seeds)} seeds")
         self.K, self.obs_dim, self.n_actions = K, obs_dim, n_actions
         self.hidden = tuple(int(h) for h in hidden)
+        self.dueling, self.layer_norm = bool(dueling), bool(layer_norm)
         self.seeds = seeds
         self.device = torch.device(device)
-        sizes = [obs_dim, *self.hidden, n_actions]
+        sizes = [obs_dim, *self.hidden]
         self.layer_sizes: list[tuple[int, int]] = list(zip(sizes[:-1], sizes[1:], strict=True))
-        self.n_params = sum(i * o + o for i, o in self.layer_sizes)
+        last = sizes[-1]
+        heads = [(last, 1), (last, n_actions)] if self.dueling else [(last, n_actions)]
+        self.layer_sizes += heads
+        # parameter shapes in row order: (name, shape without K)
+        self._shapes: list[tuple[str, tuple[int, ...]]] = []
+        for j, (i, o) in enumerate(self.layer_sizes):
+            self._shapes += [(f"w{j}", (i, o)), (f"b{j}", (1, o))]
+            if self.layer_norm and j < len(self.hidden):
+                self._shapes += [(f"g{j}", (1, o)), (f"c{j}", (1, o))]
+        self.n_params = sum(math.prod(s) for _, s in self._shapes)
         self.row_size = _padded(self.n_params)
 
         flat = torch.zeros(K, self.row_size)
         for k, seed in enumerate(seeds):
             flat[k, : self.n_params] = self._init_row(seed)
         self.flat = flat.to(self.device)
-        self.weights, self.biases = self._views(self.flat, requires_grad)
+        self.p = self._views(self.flat, requires_grad)
         self._grad_pad = self.flat.new_zeros(K, self.row_size - self.n_params)
-        self.grad = torch.zeros_like(self.flat)  # written by ``backward``; padding stays 0
-        self._grad_w, self._grad_b = self._views(self.grad, False)
         self.input_scale: Tensor | None = None
         if input_scale is not None:
             scale = torch.as_tensor(np.asarray(input_scale, dtype=np.float32), device=self.device)
@@ -95,44 +123,36 @@ class BatchedQNet:
 
     # ------------------------------------------------------------------ layout
     def _init_row(self, seed: int) -> Tensor:
-        """One network's parameters, drawn exactly as ``nn.Linear.reset_parameters`` draws them."""
+        """One network's parameters: linears as ``nn.Linear.reset_parameters`` draws them."""
         g = torch.Generator().manual_seed(seed)
         parts = []
-        for fan_in, fan_out in self.layer_sizes:
+        for j, (fan_in, fan_out) in enumerate(self.layer_sizes):
             w = torch.empty(fan_out, fan_in)  # nn.Linear's [out, in]
             nn.init.kaiming_uniform_(w, a=math.sqrt(5), generator=g)
             b = torch.empty(fan_out)
             bound = 1 / math.sqrt(fan_in)
             nn.init.uniform_(b, -bound, bound, generator=g)
             parts += [w.t().reshape(-1), b]  # stored as [in, out] for x @ W
+            if self.layer_norm and j < len(self.hidden):
+                parts += [torch.ones(fan_out), torch.zeros(fan_out)]
         return torch.cat(parts)
 
-    def _offsets(self) -> list[tuple[int, int, int]]:
-        """(weight offset, bias offset, end) of each layer within a row."""
-        out, off = [], 0
-        for i, o in self.layer_sizes:
-            out.append((off, off + i * o, off + i * o + o))
-            off += i * o + o
-        return out
-
-    def _views(self, flat: Tensor, requires_grad: bool) -> tuple[list[Tensor], list[Tensor]]:
-        """Layer weights ``[K, in, out]`` / biases ``[K, 1, out]`` as (leaf) views of ``flat``."""
-        K = flat.shape[0]
-        weights, biases = [], []
-        for (i, o), (w0, b0, end) in zip(self.layer_sizes, self._offsets(), strict=True):
-            w = flat[:, w0:b0].view(K, i, o)
-            b = flat[:, b0:end].view(K, 1, o)  # broadcasts over the M rows in baddbmm
+    def _views(self, flat: Tensor, requires_grad: bool) -> dict[str, Tensor]:
+        """Every parameter as a (leaf) view ``[K, *shape]`` of ``flat``, in row order."""
+        K, off, views = flat.shape[0], 0, {}
+        for name, shape in self._shapes:
+            n = math.prod(shape)
+            v = flat[:, off : off + n].view(K, *shape)
             if requires_grad:
-                w.requires_grad_(True)
-                b.requires_grad_(True)
-            weights.append(w)
-            biases.append(b)
-        return weights, biases
+                v.requires_grad_(True)
+            views[name] = v
+            off += n
+        return views
 
     @property
     def params(self) -> list[Tensor]:
-        """Parameter views in layer order (w0, b0, w1, b1, ...): what autograd differentiates."""
-        return [p for wb in zip(self.weights, self.biases, strict=True) for p in wb]
+        """Parameter views in row order: what autograd differentiates."""
+        return list(self.p.values())
 
     def flatten_grads(self, grads: Sequence[Tensor]) -> Tensor:
         """Gradients in ``params`` order -> one ``[K, row_size]`` buffer laid out like ``flat``."""
@@ -142,70 +162,62 @@ class BatchedQNet:
     # ----------------------------------------------------------------- compute
     def forward(self, x: Tensor) -> Tensor:
         """``x [K, M, D] -> Q [K, M, A]``: network ``k`` sees only ``x[k]``."""
-        return self.forward_train(x)[-1]
+        p = self.p
+        if self.input_scale is not None:
+            x = x * self.input_scale
+        for j in range(len(self.hidden)):
+            x = torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])
+            if self.layer_norm:
+                x = _layer_norm(x, p[f"g{j}"], p[f"c{j}"])
+            x = x.relu()
+        j = len(self.hidden)
+        if not self.dueling:
+            return torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])
+        v = torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])  # V(s)        [K, M, 1]
+        a = torch.baddbmm(p[f"b{j + 1}"], x, p[f"w{j + 1}"])  # A(s, .) [K, M, A]
+        return v + (a - a.mean(-1, keepdim=True))  # Wang et al. 2016, eq. 9
 
     __call__ = forward
 
-    def forward_train(self, x: Tensor) -> list[Tensor]:
-        """Forward pass keeping every layer's input for ``backward``: ``[x, h1, ..., Q]``."""
-        if self.input_scale is not None:
-            x = x * self.input_scale
-        acts = [x]
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = torch.baddbmm(b, x, w)
-            if i < last:
-                x = x.relu_()
-            acts.append(x)
-        return acts
-
-    def backward(self, acts: list[Tensor], grad_q: Tensor) -> Tensor:
-        """Backpropagate ``dL/dQ [K, M, A]`` through the activations of ``forward_train``; returns
-        ``dL/dparams`` in ``self.grad`` (``[K, row_size]``, laid out like ``flat``; overwritten by
-        the next call).
-
-        Hand-written because autograd's per-node overhead is most of an update's time for small
-        MLPs; the ops are the ones autograd runs (``bmm``, batch sums, ``threshold_backward``), so
-        the gradients are identical to ``torch.autograd.grad`` (tested). Results are copied into
-        the views of ``self.grad`` (``bmm(out=)`` into a strided view, or ``torch.cat``, is
-        slower).
-        """
-        g = grad_q
-        for i in range(len(self.weights) - 1, -1, -1):
-            self._grad_w[i].copy_(torch.bmm(acts[i].transpose(1, 2), g))  # dL/dW_i = h_i^T g
-            torch.sum(g, 1, keepdim=True, out=self._grad_b[i])  # dL/db_i
-            if i > 0:
-                g = torch.bmm(g, self.weights[i].transpose(1, 2))  # dL/dh_i
-                g = torch.ops.aten.threshold_backward(g, acts[i], 0.0)  # ReLU'
-        return self.grad
+    def loss_grad(self, loss: Tensor) -> Tensor:
+        """``d loss.sum() / d params`` as one ``[K, row_size]`` buffer (each network's loss reaches
+        only its own row, so the sum over networks is a per-network gradient)."""
+        with torch.enable_grad():
+            total = loss.sum()
+        return self.flatten_grads(torch.autograd.grad(total, self.params))
 
     def copy(self, requires_grad: bool = False) -> BatchedQNet:
         """A separate pack with the same parameters (e.g. the target networks)."""
         new = object.__new__(BatchedQNet)
         new.__dict__.update(self.__dict__)
         new.flat = self.flat.detach().clone()
-        new.weights, new.biases = new._views(new.flat, requires_grad)
+        new.p = new._views(new.flat, requires_grad)
         new._grad_pad = self._grad_pad.clone()
-        new.grad = torch.zeros_like(new.flat)
-        new._grad_w, new._grad_b = new._views(new.grad, False)
         return new
 
     # ------------------------------------------------------ per-network access
+    def _check_plain(self) -> None:
+        if self.dueling or self.layer_norm:
+            raise ValueError("network_state is the nn.Sequential MLP form: no dueling / layer_norm")
+
     def network_state(self, k: int) -> dict[str, Tensor]:
-        """Network ``k`` as an ``nn.Sequential(Linear, ReLU, ..., Linear)`` state dict
-        (``"0.weight" [out, in]``, ``"0.bias"``, ``"2.weight"``, ...), as CleanRL's QNetwork."""
+        """Network ``k`` of a plain MLP as an ``nn.Sequential(Linear, ReLU, ..., Linear)`` state
+        dict (``"0.weight" [out, in]``, ``"0.bias"``, ``"2.weight"``, ...), as CleanRL's
+        QNetwork."""
+        self._check_plain()
         state = {}
-        for j, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            state[f"{2 * j}.weight"] = w[k].detach().t().clone().cpu()
-            state[f"{2 * j}.bias"] = b[k, 0].detach().clone().cpu()
+        for j in range(len(self.layer_sizes)):
+            state[f"{2 * j}.weight"] = self.p[f"w{j}"][k].detach().t().clone().cpu()
+            state[f"{2 * j}.bias"] = self.p[f"b{j}"][k, 0].detach().clone().cpu()
         return state
 
     @torch.no_grad()
     def load_network_state(self, k: int, state: dict[str, Tensor]) -> None:
         """Inverse of ``network_state``: overwrite network ``k`` only."""
-        for j, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            w[k].copy_(torch.as_tensor(state[f"{2 * j}.weight"]).t())
-            b[k, 0].copy_(torch.as_tensor(state[f"{2 * j}.bias"]))
+        self._check_plain()
+        for j in range(len(self.layer_sizes)):
+            self.p[f"w{j}"][k].copy_(torch.as_tensor(state[f"{2 * j}.weight"]).t())
+            self.p[f"b{j}"][k, 0].copy_(torch.as_tensor(state[f"{2 * j}.bias"]))
 
     def to_sequential(self, k: int) -> nn.Sequential:
         """A standalone ``nn.Sequential`` copy of network ``k`` (for evaluation or export)."""
@@ -215,3 +227,9 @@ class BatchedQNet:
         seq = nn.Sequential(*layers[:-1])
         seq.load_state_dict(self.network_state(k))
         return seq
+
+
+def _layer_norm(x: Tensor, gain: Tensor, bias: Tensor) -> Tensor:
+    """LayerNorm over the last dim with a per-network affine ``gain, bias [K, 1, H]``: torch's
+    fused kernel normalises (``nn.LayerNorm``'s formula), the affine is applied per network."""
+    return F.layer_norm(x, x.shape[-1:], eps=LN_EPS) * gain + bias

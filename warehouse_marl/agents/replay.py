@@ -17,7 +17,7 @@ import torch
 from numpy.typing import ArrayLike, DTypeLike
 from torch import Tensor
 
-_KEYS = ("obs", "actions", "rewards", "next_obs", "terminated")
+_KEYS = ("obs", "actions", "rewards", "next_obs", "terminated", "ended")
 
 
 def _check_fits(x: np.ndarray, dtype: np.dtype, name: str) -> None:
@@ -38,7 +38,8 @@ class BatchedReplay:
 
     ``terminated`` must be the *true* terminal flag (not ``terminated | truncated``): a time-limit
     truncation still bootstraps from ``next_obs``, which must then be the final observation of the
-    episode (the sim's ``info["final_obs"]``), not the first one of the next.
+    episode (the sim's ``info["final_obs"]``), not the first one of the next. ``ended`` ``[R, C]``
+    marks the last transition of an episode (terminated or truncated): n-step returns stop there.
     """
 
     def __init__(
@@ -62,6 +63,7 @@ class BatchedReplay:
         self.actions = np.zeros((R, capacity, N), self.act_dtype)
         self.rewards = np.zeros((R, capacity, N), np.float32)
         self.terminated = np.zeros((R, capacity), bool)
+        self.ended = np.zeros((R, capacity), bool)
         self.pos = 0  # next row to write
         self.size = 0  # filled rows
 
@@ -79,9 +81,11 @@ class BatchedReplay:
         rewards: ArrayLike,
         next_obs: ArrayLike,
         terminated: ArrayLike,
+        ended: ArrayLike | None = None,
     ) -> None:
         """Write one transition for every run: obs/next_obs ``[R, N, D]``, actions/rewards
-        ``[R, N]``, terminated ``[R]``. Overwrites the oldest row once full."""
+        ``[R, N]``, terminated and ended ``[R]`` (``ended`` defaults to ``terminated``).
+        Overwrites the oldest row once full."""
         obs, next_obs, actions = np.asarray(obs), np.asarray(next_obs), np.asarray(actions)
         if self.check:
             _check_fits(obs, self.obs_dtype, "obs")
@@ -93,6 +97,7 @@ class BatchedReplay:
         self.actions[:, i] = actions
         self.rewards[:, i] = rewards
         self.terminated[:, i] = terminated
+        self.ended[:, i] = terminated if ended is None else ended
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
@@ -109,26 +114,53 @@ class BatchedReplay:
             rng.random(out=u[r])
         return np.minimum((u * self.size).astype(np.int64), self.size - 1)
 
-    def sample(self, batch_size: int, rngs: Sequence[np.random.Generator]) -> dict[str, Tensor]:
+    def sample(
+        self, batch_size: int, rngs: Sequence[np.random.Generator], n_step: int = 1
+    ) -> dict[str, Tensor]:
         """A minibatch per run as tensors on ``device``: ``obs``/``next_obs`` float32
         ``[R, B, N, D]``, ``actions`` int64 ``[R, B, N]``, ``rewards`` float32 ``[R, B, N]``,
-        ``terminated`` float32 ``[R, B]``."""
+        ``terminated`` float32 ``[R, B]``.
+
+        With ``n_step > 1``: ``rewards [R, B, n, N]`` holds the rewards of the ``k <= n`` steps
+        from each sampled row up to its episode's end or the newest row (zeros after), ``steps``
+        ``[R, B]`` is ``k``, and ``next_obs`` / ``terminated`` are those of step ``k``, so the
+        learner bootstraps from ``s_{t+k}`` with ``gamma^k``. The draws are the same as for
+        ``n_step = 1``."""
         idx = self.sample_indices(batch_size, rngs)
-        rows = (idx + np.arange(self.R)[:, None] * self.capacity).ravel()  # into [R * C, ...]
-        shape = (self.R, batch_size)
+        C, R = self.capacity, self.R
+        base = np.arange(R)[:, None] * C
+        shape = (R, batch_size)
         dev = self.device
 
-        def take(arr: np.ndarray) -> Tensor:
-            flat = arr.reshape(self.R * self.capacity, -1)
+        def take(arr: np.ndarray, at: np.ndarray) -> Tensor:
+            flat = arr.reshape(R * C, -1)
+            rows = (at + base).ravel()  # into [R * C, ...]
             return torch.from_numpy(np.take(flat, rows, axis=0).reshape(*shape, *arr.shape[2:]))
 
-        return {
-            "obs": take(self.obs).to(dev).float(),
-            "actions": take(self.actions).to(dev).long(),
-            "rewards": take(self.rewards).to(dev),
-            "next_obs": take(self.next_obs).to(dev).float(),
-            "terminated": take(self.terminated).to(dev).float(),
+        out = {
+            "obs": take(self.obs, idx).to(dev).float(),
+            "actions": take(self.actions, idx).to(dev).long(),
         }
+        if n_step == 1:
+            last = idx
+            out["rewards"] = take(self.rewards, idx).to(dev)
+        else:
+            avail = (self.pos - 1 - idx) % C + 1  # rows from idx to the newest, inclusive
+            live = np.ones(shape, bool)  # step j is part of the return
+            steps = np.zeros(shape, np.int64)
+            rewards = np.zeros((R, batch_size, n_step, self.N), np.float32)
+            for j in range(n_step):
+                live &= j < avail
+                at = (idx + j) % C
+                rewards[:, :, j] = take(self.rewards, at).numpy() * live[..., None]
+                steps += live
+                live &= ~take(self.ended, at).numpy()
+            last = (idx + steps - 1) % C
+            out["rewards"] = torch.from_numpy(rewards).to(dev)
+            out["steps"] = torch.from_numpy(steps).to(dev)
+        out["next_obs"] = take(self.next_obs, last).to(dev).float()
+        out["terminated"] = take(self.terminated, last).to(dev).float()
+        return out
 
     # ------------------------------------------------------------- checkpoints
     def state_dict(self, runs: Sequence[int] | None = None) -> dict[str, Any]:
@@ -149,7 +181,7 @@ class BatchedReplay:
         n_runs = self.R if runs is None else len(sel)
         for k in _KEYS:
             arr = getattr(self, k)
-            src = np.asarray(state[k])
+            src = np.asarray(state[k] if k in state else state["terminated"])  # pre-n-step files
             if src.shape != (n_runs, n, *arr.shape[2:]):
                 raise ValueError(f"{k}: state shape {src.shape} does not match buffer {arr.shape}")
             arr[sel, :n] = src.astype(arr.dtype, copy=False)

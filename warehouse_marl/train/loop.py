@@ -55,12 +55,13 @@ PACK_KEYS = (
     "algo.target_update",
     "algo.tau",
     "algo.loss",
-    "algo.max_grad_norm",
     "algo.share_params",
-    "algo.eps_start",
-    "algo.eps_end",
-    "algo.eps_fraction",
-    "algo.lr",
+    "algo.n_step",
+    "algo.dueling",
+    "algo.layer_norm",
+    "algo.agent_id",
+    "algo.normalize_obs",
+    "algo.adam_eps",
     "train.total_steps",
     "train.eval_every",
     "train.eval_episodes",
@@ -269,12 +270,15 @@ def _train_lockstep(
 
     # --- the loop ---------------------------------------------------------------------------------
     # plain ints: reading OmegaConf nodes inside the loop would cost more than the simulator step
-    eps_start, eps_end = float(a.eps_start), float(a.eps_end)
-    eps_duration = max(1, int(float(a.eps_fraction) * T))
+    # one epsilon schedule per run (they may differ within a pack)
+    eps_start = np.array([float(s.cfg.algo.eps_start) for s in specs])
+    eps_end = np.array([float(s.cfg.algo.eps_end) for s in specs])
+    eps_duration = np.array([max(1, int(float(s.cfg.algo.eps_fraction) * T)) for s in specs])
     learning_starts, train_freq = int(a.learning_starts), int(a.train_freq)
     target_update, batch_size = int(a.target_update), int(a.batch_size)
     eval_every, ckpt_every = int(cfg0.train.eval_every), int(cfg0.train.checkpoint_every)
     share = bool(a.share_params)
+    n_step = int(a.n_step)
     act_rngs = [run.act_rng for run in runs]
     replay_rngs = [run.replay_rng for run in runs]
     bar = _progress_bar(R * T, R * start, progress, cfg0, R)
@@ -291,7 +295,7 @@ def _train_lockstep(
             out = model(info["events"][idx], sim_r[idx])
             shaped[idx], task[idx], compl[idx] = out.shaped, out.task, out.completions
         # store the true last observation of an ended episode, not the auto-reset one
-        replay.add(obs, actions, shaped, info["final_obs"], terminated)
+        replay.add(obs, actions, shaped, info["final_obs"], terminated, info["done"])
         ep_shaped += shaped
         ep_task += task
         ep_deliv += info["deliveries"]
@@ -301,7 +305,7 @@ def _train_lockstep(
         step = t + 1
 
         if step > learning_starts and step % train_freq == 0:
-            batch = replay.sample(batch_size, replay_rngs)
+            batch = replay.sample(batch_size, replay_rngs, n_step)
             stats = learner.update(batch)
             loss_sum += stats.loss.cpu().numpy()
             q_sum += stats.q_mean.cpu().numpy()
@@ -331,7 +335,7 @@ def _train_lockstep(
                             int(ep_deliv[r, i]),
                             int(ep_compl[r, i]),
                             int(ep_len[r]),
-                            eps,
+                            float(eps[r]),
                             float(loss_sum[k] / n_upd[r]) if has else None,
                             float(q_sum[k] / n_upd[r]) if has else None,
                         )
@@ -411,15 +415,28 @@ def make_learner(cfgs: list[DictConfig], env: VecWarehouse, device: torch.device
         env.n_actions,
         seeds=[_seeds(int(c.seed), 5)[1] for c in cfgs],
         hidden=list(a.hidden),
-        lr=float(a.lr),
+        lr=[float(c.algo.lr) for c in cfgs],
         gamma=[float(c.algo.gamma) for c in cfgs],
         double=[bool(c.algo.double) for c in cfgs],
         loss=str(a.loss),
-        max_grad_norm=float(a.max_grad_norm),
+        max_grad_norm=[float(c.algo.max_grad_norm) for c in cfgs],
         tau=float(a.tau),
         share_params=bool(a.share_params),
+        agent_id=bool(a.agent_id),
+        dueling=bool(a.dueling),
+        layer_norm=bool(a.layer_norm),
+        adam_eps=float(a.adam_eps),
+        input_scale=obs_scale(env) if a.normalize_obs else None,
         device=device,
     )
+
+
+def obs_scale(env: VecWarehouse) -> np.ndarray:
+    """Per-feature input scale putting RWARE's absolute x, y (features 0, 1) in [0, 1]; every
+    other feature is a 0/1 flag."""
+    scale = np.ones(env.obs_dim, np.float32)
+    scale[0], scale[1] = 1.0 / max(1, env.width - 1), 1.0 / max(1, env.height - 1)
+    return scale
 
 
 def _nets(learner: BatchedDQN, r: int) -> slice:

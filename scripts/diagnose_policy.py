@@ -1,0 +1,85 @@
+"""What does a trained greedy policy do? Loads a run's checkpoint and plays greedy episodes.
+
+    python scripts/diagnose_policy.py results/tune/r1a/plus-s100 [--episodes 5] [--epsilon 0]
+
+Prints per robot: the action histogram, the share of steps on which nothing about the robot changed
+(a fixed point: NOOP, a TOGGLE with no effect, FORWARD into a wall or a blocked cell), the longest
+run of such steps, how often it carried a shelf, its deliveries, and the Q-value gap between the
+best and the second-best action (small gaps: the greedy choice is a near tie).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+
+ACTIONS = ("NOOP", "FORWARD", "LEFT", "RIGHT", "TOGGLE")
+
+
+def load(run_dir: Path):
+    from warehouse_marl.train.loop import make_learner, make_sim
+
+    cfg = OmegaConf.load(run_dir / "config.yaml")
+    ckpt = torch.load(run_dir / "checkpoints" / "last.pt", map_location="cpu", weights_only=False)
+    env = make_sim(cfg.env, 1)
+    learner = make_learner([cfg], env, torch.device("cpu"))
+    learner.load_state_dict(ckpt["learner"])
+    return cfg, env, learner, int(ckpt["step"])
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("run_dir", type=Path)
+    p.add_argument("--episodes", type=int, default=5)
+    p.add_argument("--epsilon", type=float, default=0.0)
+    p.add_argument("--seed", type=int, default=12345)
+    args = p.parse_args()
+    cfg, env, learner, step = load(args.run_dir)
+    N = env.n_agents
+    rng = [np.random.default_rng(args.seed)]
+    obs = env.reset(seed=[args.seed])
+    counts = np.zeros((N, len(ACTIONS)), np.int64)
+    still = np.zeros(N, np.int64)
+    run_still = np.zeros(N, np.int64)
+    longest = np.zeros(N, np.int64)
+    carrying = np.zeros(N, np.int64)
+    deliv = np.zeros(N, np.int64)
+    gaps: list[np.ndarray] = []
+    steps = done_eps = 0
+    while done_eps < args.episodes:
+        q = learner.q_values(obs)[0].numpy()  # [N, A]
+        top2 = np.sort(q, -1)[:, -2:]
+        gaps.append(top2[:, 1] - top2[:, 0])
+        act = learner.act(obs, args.epsilon, rng) if args.epsilon > 0 else q.argmax(-1)[None]
+        before = obs.copy()
+        obs, _, _, _, info = env.step(act)
+        same = np.all(info["final_obs"][0, :, :8] == before[0, :, :8], axis=-1)  # own state
+        counts[np.arange(N), act[0]] += 1
+        still += same
+        run_still = np.where(same, run_still + 1, 0)
+        longest = np.maximum(longest, run_still)
+        carrying += before[0, :, 2] > 0
+        deliv += info["deliveries"][0]
+        steps += 1
+        if info["done"][0]:
+            done_eps += 1
+            run_still[:] = 0
+    g = np.concatenate(gaps).reshape(-1, N)
+    print(f"{args.run_dir} at step {step}: {args.episodes} episodes, epsilon {args.epsilon}")
+    for n in range(N):
+        hist = ", ".join(f"{a} {c / steps:.0%}" for a, c in zip(ACTIONS, counts[n], strict=True))
+        print(f"  robot {n}: {hist}")
+        print(
+            f"    own state unchanged on {still[n] / steps:.0%} of steps (longest run "
+            f"{longest[n]}), carrying {carrying[n] / steps:.0%}, deliveries/episode "
+            f"{deliv[n] / args.episodes:.2f}, Q gap best-second median {np.median(g[:, n]):.4f}"
+            f" (10% {np.quantile(g[:, n], 0.1):.4f})"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,125 @@
+"""Tuning runs for the learning work (issue: learners that learn), on tuning seeds >= 100 only.
+
+One invocation trains one pack: every (variant, seed) pair, where a variant is a named list of
+Hydra overrides from VARIANTS below, under results/tune/<name>/<variant>-s<seed>/.
+
+    python scripts/tune_learning.py NAME --variants plus plus_lr1e3 --seeds 100 101 --steps 500000
+    python scripts/tune_learning.py NAME --report        # per run: training and greedy deliveries
+
+Seeds below 100 are refused: seeds 0-9 are for reported results and never used to choose anything.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+PLUS = [
+    "algo.double=true",
+    "algo.n_step=3",
+    "algo.dueling=true",
+    "algo.layer_norm=true",
+    "algo.share_params=true",
+    "algo.agent_id=true",
+    "algo.normalize_obs=true",
+    "algo.hidden=[128,128]",
+    "algo.batch_size=64",
+    "algo.train_freq=4",
+    "algo.lr=0.0003",
+    "algo.loss=huber",
+    "algo.eps_fraction=0.2",
+]
+
+VARIANTS: dict[str, list[str]] = {
+    "base": [],
+    "plus": PLUS,
+    "plus_lr1e3": [*PLUS, "algo.lr=0.001"],
+    "plus_lr1e4": [*PLUS, "algo.lr=0.0001"],
+    "plus_eps10": [*PLUS, "algo.eps_fraction=0.1"],
+    "plus_eps40": [*PLUS, "algo.eps_fraction=0.4"],
+    "plus_eps_end01": [*PLUS, "algo.eps_end=0.01"],
+    "plus_gamma995": [*PLUS, "algo.gamma=0.995"],
+    "plus_sr3": [*PLUS, "env.sensor_range=3"],
+    "plus_sr3_lr1e3": [*PLUS, "env.sensor_range=3", "algo.lr=0.001"],
+}
+
+
+def train(args: argparse.Namespace) -> None:
+    from warehouse_marl.config import compose_config
+    from warehouse_marl.train.loop import RunSpec, train_pack
+
+    if min(args.seeds) < 100:
+        sys.exit("tune_learning: tuning seeds must be >= 100 (0-9 are for reported results)")
+    specs = []
+    for v in args.variants:
+        for seed in args.seeds:
+            o = [
+                *VARIANTS[v],
+                *args.extra,
+                f"seed={seed}",
+                f"train.total_steps={args.steps}",
+                f"train.eval_every={args.eval_every}",
+                f"train.eval_episodes={args.eval_episodes}",
+                f"train.checkpoint_every={args.eval_every}",
+                "results_dir=results/tune",
+                f"name={args.name}",
+                f"run={v}-s{seed}",
+                "train.progress=false",
+            ]
+            cfg = compose_config(o)
+            specs.append(RunSpec(cfg, Path(cfg.results_dir) / cfg.name / cfg.run))
+    train_pack(specs, progress=False)
+
+
+def report(args: argparse.Namespace) -> None:
+    root = Path("results/tune") / args.name
+    rows = []
+    for d in sorted(p for p in root.iterdir() if (p / "episodes.csv").exists()):
+        ep = pd.read_csv(d / "episodes.csv")
+        per_ep = ep.groupby("episode").agg(step=("step", "max"), d=("deliveries", "sum"))
+        blocks = (per_ep.step - 1) // args.block
+        train_curve = per_ep.groupby(blocks).d.mean().round(2).tolist()
+        ev = pd.read_csv(d / "eval.csv") if (d / "eval.csv").exists() else None
+        greedy = (
+            ev.groupby("step").deliveries.sum().round(1).tolist()
+            if ev is not None and len(ev)
+            else []
+        )
+        sm = per_ep.d.rolling(50, min_periods=1).mean()
+        last10 = per_ep.d[per_ep.step > per_ep.step.max() * 0.9].mean()
+        rows.append(
+            (
+                d.name,
+                int(per_ep.step.max()),
+                train_curve,
+                greedy,
+                round(float(sm.max()), 2),
+                round(float(last10), 2),
+            )
+        )
+    for name, steps, tc, g, best, last in rows:
+        print(f"{name:28s} {steps:>8d} best={best:5.2f} last10%={last:5.2f}")
+        print(f"    train/{args.block // 1000}k: {tc}")
+        print(f"    greedy : {g}")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("name")
+    p.add_argument("--variants", nargs="+", default=["plus"])
+    p.add_argument("--seeds", nargs="+", type=int, default=[100, 101])
+    p.add_argument("--steps", type=int, default=500_000)
+    p.add_argument("--eval-every", type=int, default=50_000)
+    p.add_argument("--eval-episodes", type=int, default=5)
+    p.add_argument("--extra", nargs="*", default=[], help="overrides for every run")
+    p.add_argument("--report", action="store_true")
+    p.add_argument("--block", type=int, default=100_000)
+    args = p.parse_args()
+    report(args) if args.report else train(args)
+
+
+if __name__ == "__main__":
+    main()
