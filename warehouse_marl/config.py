@@ -97,6 +97,14 @@ class RunConfig:
     pack: int | None = None  # set by `wmarl sweep` on each launcher job
 
 
+def cfg_value(cfg: Any, dotted: str) -> Any:
+    """The value at a dotted key of a config (subtrees as plain containers; None when absent)."""
+    from omegaconf import OmegaConf
+
+    v = OmegaConf.select(cfg, dotted)
+    return OmegaConf.to_container(v, resolve=True) if OmegaConf.is_config(v) else v
+
+
 def compose_config(overrides: list[str] | None = None):
     """The run config `wmarl train <overrides>` would use, composed outside a Hydra app
     (benchmarks, scripts, tests and `wmarl sweep`'s planning step)."""

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 import torch
 
-from warehouse_marl.train.loop import RunSpec, check_pack, train_pack
+from warehouse_marl.train.loop import RunSpec, train_pack
+from warehouse_marl.train.packing import check_pack
 
 
 def _spec(cfg):

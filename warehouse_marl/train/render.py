@@ -7,11 +7,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import torch
 from omegaconf import OmegaConf
 
 from warehouse_marl.sim.render import record_episode
-from warehouse_marl.train.loop import make_learner, make_sim
+from warehouse_marl.train.build import make_learner, make_sim
+from warehouse_marl.train.checkpoint import checkpoint_path, load_checkpoint
+from warehouse_marl.train.results import ResultsError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fps", type=float, default=8.0)
     args = p.parse_args(argv)
     cfg_path = args.run_dir / "config.yaml"
-    ckpt_path = args.run_dir / "checkpoints" / "last.pt"
+    ckpt_path = checkpoint_path(args.run_dir)
     if not cfg_path.exists() or not ckpt_path.exists():
         print(
             f"wmarl render: error: {args.run_dir} is not a run directory with a checkpoint "
@@ -33,15 +34,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     cfg = OmegaConf.load(cfg_path)
     try:
-        ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=False)
-    except Exception as e:
-        print(
-            f"wmarl render: error: checkpoint {ckpt_path} is unreadable ({type(e).__name__})",
-            file=sys.stderr,
-        )
+        ckpt = load_checkpoint(ckpt_path)
+    except ResultsError as e:
+        print(f"wmarl render: error: {e}", file=sys.stderr)
         return 2
     env = make_sim(cfg.env, 1, autoreset=False)
-    learner = make_learner([cfg], env, torch.device("cpu"))
+    learner = make_learner([cfg], env)
     learner.load_state_dict(ckpt["learner"])
     out = args.out or args.run_dir / "policy.gif"
     steps = args.steps or int(cfg.env.max_steps)
