@@ -3,7 +3,8 @@
 `checkpoints/last.pt` of a run holds its rows of the pack's learner and replay, its reward-model
 env, its simulator env and RNG streams, its counters and the byte lengths of its CSVs, so a run
 resumes to the numbers of an uninterrupted one, in any pack. Every read of a checkpoint goes
-through `load_checkpoint`.
+through `load_checkpoint`. Checkpoints are plain data read with `weights_only=True`
+(train/safe_io.py); each one also writes the run's small `policy.pt` (train/policy.py).
 """
 
 from __future__ import annotations
@@ -11,15 +12,23 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import torch
 from omegaconf import DictConfig, OmegaConf
 
+from warehouse_marl.train import safe_io
 from warehouse_marl.train.bookkeeping import Counters, RunLog
 from warehouse_marl.train.build import Pack
-from warehouse_marl.train.results import ResultsError, atomic_torch_save, atomic_write_json
+from warehouse_marl.train.policy import save_policy
+from warehouse_marl.train.results import ResultsError, atomic_write_json
 
 # keys that may change between a run and its resumption without changing its numbers
-VOLATILE_KEYS = ("train.progress", "pack", "resume", "sweep", "train.torch_threads")
+VOLATILE_KEYS = (
+    "train.progress",
+    "pack",
+    "resume",
+    "sweep",
+    "train.torch_threads",
+    "train.tensorboard",
+)
 
 
 def checkpoint_path(run_dir: Path) -> Path:
@@ -29,8 +38,10 @@ def checkpoint_path(run_dir: Path) -> Path:
 def load_checkpoint(path: Path) -> dict[str, Any]:
     """A checkpoint file as a dict; an unreadable one is a one-line `ResultsError`."""
     try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=False)
+        ckpt = safe_io.load(path)
         int(ckpt["step"])
+    except safe_io.UnsafeFileError:
+        raise  # holds more than plain data: refused, nothing in it was run
     except Exception as e:  # any unreadable checkpoint is a user-facing error, not a traceback
         raise ResultsError(
             f"checkpoint {path} is corrupt ({type(e).__name__}); delete it to restart the run"
@@ -61,7 +72,8 @@ def save_checkpoint(
         "summary": summary,
         **counters.state(r),
     }
-    atomic_torch_save(checkpoint_path(run.run_dir), state)
+    save_policy(run.run_dir, run.cfg, step, state["learner"], state["reward"])
+    safe_io.save(checkpoint_path(run.run_dir), state)
     atomic_write_json(run.run_dir / "summary.json", summary)
     return state
 

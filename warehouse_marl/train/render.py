@@ -1,4 +1,8 @@
-"""`wmarl render <run_dir>`: a GIF of a run's trained greedy policy in its own layout."""
+"""`wmarl render <run_dir>`: a GIF of a run's trained greedy policy in its own layout.
+
+Reads only `<run_dir>/policy.pt` (train/policy.py), so it works on a copied or cloned run
+directory without its checkpoints.
+"""
 
 from __future__ import annotations
 
@@ -7,12 +11,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from warehouse_marl.sim.render import record_episode
-from warehouse_marl.train.build import make_learner, make_sim
-from warehouse_marl.train.checkpoint import checkpoint_path, load_checkpoint
-from warehouse_marl.train.results import ResultsError
+from warehouse_marl.train.build import make_sim
+from warehouse_marl.train.policy import PolicyError, load_policy
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,30 +25,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="seed of the rendered episode")
     p.add_argument("--fps", type=float, default=8.0)
     args = p.parse_args(argv)
-    cfg_path = args.run_dir / "config.yaml"
-    ckpt_path = checkpoint_path(args.run_dir)
-    if not cfg_path.exists() or not ckpt_path.exists():
-        print(
-            f"wmarl render: error: {args.run_dir} is not a run directory with a checkpoint "
-            "(config.yaml and checkpoints/last.pt)",
-            file=sys.stderr,
-        )
-        return 2
-    cfg = OmegaConf.load(cfg_path)
     try:
-        ckpt = load_checkpoint(ckpt_path)
-    except ResultsError as e:
+        policy = load_policy(args.run_dir)
+        learner = policy.make_learner()
+    except PolicyError as e:
         print(f"wmarl render: error: {e}", file=sys.stderr)
         return 2
-    env = make_sim(cfg.env, 1, autoreset=False)
-    learner = make_learner([cfg], env)
-    learner.load_state_dict(ckpt["learner"])
-    out = args.out or args.run_dir / "policy.gif"
-    steps = args.steps or int(cfg.env.max_steps)
+    env = make_sim(policy.cfg.env, 1, autoreset=False)
+    out = args.out or policy.path.parent / "policy.gif"
+    steps = args.steps or int(policy.cfg.env.max_steps)
 
-    def policy(obs: np.ndarray) -> np.ndarray:
+    def act(obs: np.ndarray) -> np.ndarray:
         return learner.act(obs)
 
-    frames = record_episode(env, policy, out, steps=steps, seed=args.seed, fps=args.fps)
-    print(f"wrote {out} ({len(frames)} frames, step {ckpt['step']} of {cfg.run})")
+    frames = record_episode(env, act, out, steps=steps, seed=args.seed, fps=args.fps)
+    print(f"wrote {out} ({len(frames)} frames, step {policy.step} of {policy.run})")
     return 0

@@ -40,7 +40,7 @@ def encode(obj: Any, where: str = "") -> Any:
         return obj
     if isinstance(obj, np.ndarray):
         if obj.dtype.kind not in "biufc":
-            raise TypeError(f"{where or 'value'}: numpy array of dtype {obj.dtype} is not plain data")
+            raise TypeError(f"{where or 'value'}: numpy array of {obj.dtype} is not plain data")
         return {NDARRAY_TAG: torch.from_numpy(np.ascontiguousarray(obj).copy())}
     if isinstance(obj, dict):
         out = {}
