@@ -4,6 +4,7 @@ wmarl train algo=ddqn reward=dual seed=3     one run (any Hydra override)
 wmarl sweep [seed=0,1 hydra/launcher=joblib] the paper grid, packed; Hydra multirun over packs
 wmarl plot results/<sweep>                    figures, summary.csv/.md (and report.md)
 wmarl bench env|train                         throughput against baselines, side by side
+wmarl eval <run_dir> [--episodes N]           score a trained policy (from its policy.pt)
 wmarl render <run_dir>                        GIF of the trained greedy policy
 wmarl demo                                    a scripted robot team in the paper layout
 wmarl reproduce [--demo]                      the paper grid, then plots and report.md
@@ -52,6 +53,10 @@ def main(argv: list[str] | None = None) -> int:
             from warehouse_marl.bench import main as bench_main
 
             return bench_main(rest)
+        if cmd == "eval":
+            from warehouse_marl.train.eval_cli import main as eval_main
+
+            return eval_main(rest)
         if cmd == "render":
             from warehouse_marl.train.render import main as render_main
 

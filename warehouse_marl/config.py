@@ -66,6 +66,7 @@ class TrainConfig:
     device: str = "cpu"
     torch_threads: int = 1
     progress: bool = True
+    tensorboard: bool = False  # also log the CSVs' scalars to TensorBoard (train/tensorboard.py)
 
 
 @dataclass

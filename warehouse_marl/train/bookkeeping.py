@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from warehouse_marl.train import tensorboard
 from warehouse_marl.train.results import (
     EPISODE_COLUMNS,
     EVAL_COLUMNS,
@@ -118,9 +119,15 @@ class RunLog:
     def __post_init__(self) -> None:
         self.episodes_csv = CsvLog(self.run_dir / "episodes.csv", EPISODE_COLUMNS)
         self.eval_csv = CsvLog(self.run_dir / "eval.csv", EVAL_COLUMNS)
+        if self.cfg.train.get("tensorboard", False):
+            tensorboard.summary_writer_class()  # a missing package fails before any file is written
 
-    def open(self, csv_bytes: dict[str, int] | None) -> None:
-        """New CSVs, or the existing ones cut back to a checkpoint's byte lengths."""
+    def open(self, csv_bytes: dict[str, int] | None, start_step: int = 0) -> None:
+        """New CSVs, or the existing ones cut back to a checkpoint's byte lengths; with
+        train.tensorboard=true their rows also go to TensorBoard (train/tensorboard.py)."""
+        if self.cfg.train.get("tensorboard", False):
+            logs = tensorboard.attach(self.run_dir, start_step, self.episodes_csv, self.eval_csv)
+            self.episodes_csv, self.eval_csv = logs
         self.episodes_csv.open(None if csv_bytes is None else csv_bytes["episodes"])
         self.eval_csv.open(None if csv_bytes is None else csv_bytes["eval"])
 

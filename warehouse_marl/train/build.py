@@ -139,6 +139,12 @@ class RewardGroups:
         return copy.deepcopy(self)
 
 
+def make_rewards(cfgs: Sequence[DictConfig], sim: VecWarehouse) -> RewardGroups:
+    """The runs' reward models (`switch=half_training` needs a run's number of episodes)."""
+    total_episodes = math.ceil(int(shared(cfgs, "train.total_steps")) / sim.max_steps)
+    return RewardGroups([c.reward for c in cfgs], sim.n_agents, total_episodes)
+
+
 @dataclasses.dataclass
 class Pack:
     """The objects R runs share, built from their configs (row r of each belongs to run r)."""
@@ -177,7 +183,6 @@ def make_pack(cfgs: Sequence[DictConfig]) -> Pack:
     device = make_device(cfgs)
     env_cfg = DictConfig(shared(cfgs, "env"))
     sim = make_sim(env_cfg, len(cfgs))
-    total_episodes = math.ceil(int(shared(cfgs, "train.total_steps")) / sim.max_steps)
     seeds = [run_seeds(c.seed) for c in cfgs]
     return Pack(
         cfgs=cfgs,
@@ -185,7 +190,7 @@ def make_pack(cfgs: Sequence[DictConfig]) -> Pack:
         eval_sim=make_sim(env_cfg, len(cfgs)),
         learner=make_learner(cfgs, sim, device),
         replay=make_replay(cfgs, sim, device),
-        rewards=RewardGroups([c.reward for c in cfgs], sim.n_agents, total_episodes),
+        rewards=make_rewards(cfgs, sim),
         seeds=seeds,
         act_rngs=[np.random.default_rng(s.act) for s in seeds],
         replay_rngs=[np.random.default_rng(s.replay) for s in seeds],

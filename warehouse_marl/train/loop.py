@@ -149,7 +149,7 @@ def _start(pack: Pack, runs: list[RunLog], counters: Counters, ckpts, start: int
     for run, ckpt in zip(runs, ckpts, strict=True):
         if ckpt is None:
             atomic_write_text(run.run_dir / "config.yaml", OmegaConf.to_yaml(run.cfg, resolve=True))
-        run.open(None if ckpt is None else ckpt["csv_bytes"])
+        run.open(None if ckpt is None else ckpt["csv_bytes"], start)
         run.write_summary("running", start)
     return obs
 

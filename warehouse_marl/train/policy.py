@@ -27,8 +27,9 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from warehouse_marl.agents import BatchedDQN
+from warehouse_marl.sim import VecWarehouse
 from warehouse_marl.train import safe_io
-from warehouse_marl.train.build import make_learner, make_sim
+from warehouse_marl.train.build import RewardGroups, make_learner, make_rewards, make_sim
 from warehouse_marl.train.results import ResultsError
 
 FORMAT, VERSION = "wmarl-policy", 1
@@ -77,14 +78,17 @@ class PolicyFile:
     learner: dict[str, Any]
     reward: dict[str, Any]
 
+    def make_sim(self, copies: int = 1, autoreset: bool = True) -> VecWarehouse:
+        """The run's simulator with `copies` envs."""
+        return make_sim(self.cfg.env, copies, autoreset=autoreset)
+
     def make_learner(self, copies: int = 1) -> BatchedDQN:
         """A learner of `copies` runs, each holding this policy's networks (greedy `act`).
 
         Built by the trainer's factory from the config; the weights go through
         `BatchedDQN.load_state_dict`, so a network that does not fit the config is refused.
         """
-        sim = make_sim(self.cfg.env, 1)
-        learner = make_learner([self.cfg] * copies, sim)
+        learner = make_learner([self.cfg] * copies, self.make_sim(1))
         state = learner.state_dict(runs=[0])  # a fresh run's buffers, then this policy's weights
         state.update(self.learner)
         state["target"] = self.learner["online"]
@@ -94,6 +98,17 @@ class PolicyFile:
         except (KeyError, ValueError, RuntimeError, TypeError) as e:
             raise PolicyError(f"{self.path} does not fit its config ({e})") from None
         return learner
+
+    def make_rewards(self, sim: VecWarehouse) -> RewardGroups:
+        """The run's reward model over every env of `sim`, each at the policy's state (its m)."""
+        rewards = make_rewards([self.cfg] * sim.n_envs, sim)
+        try:
+            for r in range(sim.n_envs):
+                model, j = rewards.locate(r)
+                model.load_env_state_dict(j, self.reward)
+        except (KeyError, ValueError, TypeError) as e:
+            raise PolicyError(f"{self.path}: reward state does not fit its config ({e})") from None
+        return rewards
 
 
 def load_policy(run_dir_or_file: Path) -> PolicyFile:

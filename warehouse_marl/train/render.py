@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from warehouse_marl.sim.render import record_episode
-from warehouse_marl.train.build import make_sim
 from warehouse_marl.train.policy import PolicyError, load_policy
 
 
@@ -31,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     except PolicyError as e:
         print(f"wmarl render: error: {e}", file=sys.stderr)
         return 2
-    env = make_sim(policy.cfg.env, 1, autoreset=False)
+    env = policy.make_sim(1, autoreset=False)
     out = args.out or policy.path.parent / "policy.gif"
     steps = args.steps or int(policy.cfg.env.max_steps)
 
