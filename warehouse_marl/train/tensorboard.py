@@ -11,8 +11,8 @@ and EPyMARL's `tb_logs/<run>`). Tags, `<i>` the agent:
     eval/task_return/agent<i>        eval/shaped_return/agent<i>    eval/deliveries/agent<i>
 
 (`loss` and `q_mean` are absent for episodes before learning starts, as their CSV cells are
-empty.) A resumed run starts its writer with `purge_step` at the checkpoint's step, so TensorBoard
-drops the points the killed process wrote after it, as the CSVs are cut back.
+empty.) A resumed run starts its writer with `purge_step` just after the checkpoint's step, so
+TensorBoard drops the points the killed process wrote after it, as the CSVs are cut back.
 """
 
 from __future__ import annotations
@@ -107,7 +107,8 @@ def attach(
     file of `run_dir`; a resumed run (`start_step > 0`) purges the points after its checkpoint."""
     if episodes.columns != EPISODE_COLUMNS or evals.columns != EVAL_COLUMNS:
         raise ValueError("attach takes a run's episodes.csv and eval.csv logs, in that order")
-    purge = start_step if start_step > 0 else None
+    # rows up to and including the checkpoint's step stay in the CSVs: drop only later points
+    purge = start_step + 1 if start_step > 0 else None
     writer = summary_writer_class()(log_dir=str(run_dir), purge_step=purge)
     events = Events(writer, users=2)
     return TeeLog(episodes, events, "episode"), TeeLog(evals, events, "eval")
