@@ -41,8 +41,11 @@ def test_policy_pt_is_written_at_every_checkpoint(cfg_factory):
     assert seen == {400: 400, 800: 800, 1200: 1200}
 
 
-def test_policy_holds_the_trained_networks_and_is_small(cfg_factory):
-    spec = _spec(cfg_factory("algo=dqn", "reward=sparse", "seed=5", "algo.hidden=[64,64]"))
+@pytest.mark.parametrize(
+    "net", [["algo.hidden=[64,64]"], ["algo.share_params=true", "env.n_agents=3"]]
+)
+def test_policy_holds_the_trained_networks_and_is_small(cfg_factory, net):
+    spec = _spec(cfg_factory("algo=dqn", "reward=sparse", "seed=5", *net))
     train_pack([spec])
     path, ckpt_file = policy_path(spec.run_dir), checkpoint_path(spec.run_dir)
     # plain data: torch's weights-only unpickler reads it
