@@ -21,7 +21,13 @@ ACTIONS = ("NOOP", "FORWARD", "LEFT", "RIGHT", "TOGGLE")
 
 
 def load(run_dir: Path):
-    from warehouse_marl.train.loop import make_learner, make_sim
+    """The run's policy.pt (or, for runs written before policy files, checkpoints/last.pt)."""
+    from warehouse_marl.train.policy import load_policy, policy_path
+
+    if policy_path(run_dir).exists():
+        pol = load_policy(run_dir)
+        return pol.cfg, pol.make_sim(1), pol.make_learner(1), pol.step
+    from warehouse_marl.train.build import make_learner, make_sim
 
     cfg = OmegaConf.load(run_dir / "config.yaml")
     ckpt = torch.load(run_dir / "checkpoints" / "last.pt", map_location="cpu", weights_only=False)

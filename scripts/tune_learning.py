@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
+# the options on top of the paper's learner (round 1: the expensive first guess)
 PLUS = [
     "algo.double=true",
     "algo.n_step=3",
@@ -32,18 +33,29 @@ PLUS = [
     "algo.loss=huber",
     "algo.eps_fraction=0.2",
 ]
+# round 2: the paper's network size and batch, cheap options only
+FAST = [
+    "algo.double=true",
+    "algo.n_step=3",
+    "algo.dueling=true",
+    "algo.share_params=true",
+    "algo.agent_id=true",
+    "algo.normalize_obs=true",
+    "algo.train_freq=4",
+    "algo.loss=huber",
+    "algo.eps_fraction=0.2",
+]
 
 VARIANTS: dict[str, list[str]] = {
     "base": [],
     "plus": PLUS,
     "plus_lr1e3": [*PLUS, "algo.lr=0.001"],
-    "plus_lr1e4": [*PLUS, "algo.lr=0.0001"],
-    "plus_eps10": [*PLUS, "algo.eps_fraction=0.1"],
-    "plus_eps40": [*PLUS, "algo.eps_fraction=0.4"],
-    "plus_eps_end01": [*PLUS, "algo.eps_end=0.01"],
-    "plus_gamma995": [*PLUS, "algo.gamma=0.995"],
     "plus_sr3": [*PLUS, "env.sensor_range=3"],
     "plus_sr3_lr1e3": [*PLUS, "env.sensor_range=3", "algo.lr=0.001"],
+    "fast_lr1e3": [*FAST, "algo.lr=0.001"],
+    "fast_lr3e4": [*FAST, "algo.lr=0.0003"],
+    "fastn5ln_lr1e3": [*FAST, "algo.n_step=5", "algo.layer_norm=true", "algo.lr=0.001"],
+    "fastn5ln_lr3e4": [*FAST, "algo.n_step=5", "algo.layer_norm=true", "algo.lr=0.0003"],
 }
 
 
