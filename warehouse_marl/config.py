@@ -59,6 +59,7 @@ class AlgoConfig:
     agent_id: bool = False  # one-hot robot index appended to the observation (EPyMARL)
     normalize_obs: bool = False  # coordinates scaled to [0, 1] (the other features are 0/1)
     adam_eps: float = 1e-8  # torch's Adam default
+    action_gap: float = 0.0  # advantage learning alpha (Bellemare et al. 2016); 0 = off
 
 
 @dataclass

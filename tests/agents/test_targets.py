@@ -69,3 +69,12 @@ def test_losses_per_network_mean() -> None:
     )
     with pytest.raises(ValueError):
         td_loss(q, y, "l1")  # type: ignore[arg-type]
+
+
+def test_advantage_learning_gap_by_hand() -> None:
+    """T_AL Q = T Q - alpha (max_b Q(s, b) - Q(s, a)) (Bellemare et al. 2016, eq. 4)."""
+    from warehouse_marl.agents import advantage_gap
+
+    q = torch.tensor([[[1.0, 3.0, 2.0], [0.5, 0.5, -1.0]]])  # [K=1, B=2, A=3]
+    a = torch.tensor([[0, 1]])
+    assert advantage_gap(q, a).tolist() == [[2.0, 0.0]]  # greedy action: no change

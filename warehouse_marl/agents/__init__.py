@@ -5,6 +5,7 @@ from .dqn import (
     BatchedAdam,
     BatchedDQN,
     UpdateStats,
+    advantage_gap,
     clip_rows_,
     n_step_return,
     row_norm,
@@ -17,6 +18,7 @@ from .replay import BatchedReplay
 
 __all__ = [
     "BatchedAdam",
+    "advantage_gap",
     "BatchedDQN",
     "BatchedQNet",
     "BatchedReplay",

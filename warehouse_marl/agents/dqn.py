@@ -83,6 +83,13 @@ def n_step_return(rewards: Tensor, steps: Tensor, gamma: Tensor) -> tuple[Tensor
     return (rewards * powers).sum(-1), gamma**steps
 
 
+def advantage_gap(q_target: Tensor, actions: Tensor) -> Tensor:
+    """``max_b Q(s, b; theta^-) - Q(s, a; theta^-)`` ``[K, B]``: the term advantage learning
+    (Baird 1999; Bellemare et al. 2016, eq. 4 ``T_AL Q = T Q - alpha (V(s) - Q(s, a))``) subtracts
+    from the target, widening the gap between the greedy action and the others."""
+    return q_target.max(-1).values - q_target.gather(-1, actions.unsqueeze(-1)).squeeze(-1)
+
+
 def td_loss(q_sa: Tensor, target: Tensor, kind: LossKind = "mse") -> Tensor:
     """Per-network loss ``[K]``: mean over the minibatch (last dim) of the squared TD error
     (eq. 5), or of the Huber / smooth-L1 loss (delta 1, as in Mnih et al. 2015's error clipping)."""
@@ -292,6 +299,7 @@ class BatchedDQN:
         adam_betas: tuple[float, float] = (0.9, 0.999),
         adam_eps: float = 1e-8,
         tau: float = 1.0,
+        action_gap: float | Sequence[float] = 0.0,
         share_params: bool = False,
         agent_id: bool = False,
         dueling: bool = False,
@@ -327,6 +335,9 @@ class BatchedDQN:
         self.any_double = bool(self.double.any())
         self.gamma = per_net(gamma, "gamma", torch.float32)
         self._double_col, self._gamma_col = self.double[:, None], self.gamma[:, None]  # [K, 1]
+        self.action_gap = per_net(action_gap, "action_gap", torch.float32)
+        self.any_gap = bool((self.action_gap != 0).any())
+        self._gap_col = self.action_gap[:, None]
         self.max_grad_norm = None
         if max_grad_norm is not None:
             self.max_grad_norm = per_net(max_grad_norm, "max_grad_norm", torch.float32)
@@ -423,6 +434,8 @@ class BatchedDQN:
             q_next_online = self.online(next_obs) if self.any_double else None
             double = self._double_col if self.any_double else False
             y = td_target(rewards, term, q_next_target, q_next_online, gamma, double)
+            if self.any_gap:  # advantage learning: y - alpha (V(s) - Q(s, a)), both by theta^-
+                y = y - self._gap_col * advantage_gap(self.target(obs), actions)
         with torch.enable_grad():  # callers may be inside no_grad (benchmarks)
             q_sa = self.online(obs).gather(2, actions.unsqueeze(2)).squeeze(2)
             loss = td_loss(q_sa, y, self.loss_kind)  # eq. 5, per network
