@@ -57,6 +57,18 @@ def write_baseline(sweep_dir: Path, layout: str, n_agents: int, max_steps: int) 
     return out
 
 
+def record_sweep(sweep_dir: Path, command: str, wall_s: float, hw: str, jobs: int) -> dict:
+    """Append this invocation to ``sweep.json`` (what `wmarl plot --report` reports)."""
+    from warehouse_marl.train.results import atomic_write_json
+
+    path = sweep_dir / "sweep.json"
+    rec = json.loads(path.read_text()) if path.is_file() else {}
+    rec.setdefault("invocations", []).append(
+        {"command": command, "wall_s": round(wall_s, 1), "hardware": hw, "jobs": jobs})
+    atomic_write_json(path, rec)
+    return rec
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="wmarl reproduce", description=__doc__.split("\n")[0])
     p.add_argument("--demo", action="store_true", help="demo scale (train=demo, results/demo)")
@@ -94,20 +106,14 @@ def main(argv: list[str] | None = None) -> int:
     cfg = OmegaConf.load(runs[0] / "config.yaml")
     base = write_baseline(sweep_dir, cfg.env.layout, int(cfg.env.n_agents), int(cfg.env.max_steps))
     print(f"baseline: BFS planner delivers {base['deliveries_per_episode']:.2f} pods per episode")
-    train_s = sum(json.loads((d / "summary.json").read_text()).get("wall_s", 0.0) for d in runs)
+    command = "wmarl reproduce " + " ".join(argv if argv is not None else sys.argv[2:])
+    record_sweep(sweep_dir, command.strip(), wall, hardware(), args.jobs)
     from warehouse_marl.analysis import AnalysisError
     from warehouse_marl.analysis.report import analyse, write_report
 
-    extra = {
-        "command": "wmarl reproduce " + " ".join(argv if argv is not None else sys.argv[2:]),
-        "training time summed over runs (s)": round(train_s, 1),
-        "packs ran in parallel": args.jobs,
-        "BFS planner baseline (deliveries / episode)": round(base["deliveries_per_episode"], 2),
-    }
-    try:
+    try:  # the report reads command, wall time and hardware from sweep.json
         result = analyse(sweep_dir, progress=print)
-        out = write_report(sweep_dir, sweep_dir / "report.md", hardware=hardware(),
-                           wall_time_s=wall, extra=extra, analysis=result, progress=print)
+        out = write_report(sweep_dir, sweep_dir / "report.md", analysis=result, progress=print)
     except AnalysisError as e:
         print(f"wmarl reproduce: error: {e}", file=sys.stderr)
         return 2

@@ -35,9 +35,15 @@ def write_run(
     total_steps: int | None = None,
     max_reward: float | None = None,
     drop_columns: tuple[str, ...] = (),
-    eval_deliveries: float | None = None,
+    eval_deliveries: float | np.ndarray | None = None,
+    eval_steps: np.ndarray | None = None,
+    config: dict | None = None,
 ) -> Path:
-    """One run directory; ``task``/``shaped``/``deliveries`` are ``[episodes, agents]``."""
+    """One run directory; ``task``/``shaped``/``deliveries`` are ``[episodes, agents]``.
+
+    ``eval_deliveries``: greedy deliveries per episode (agent-summed) at ``eval_steps`` (default:
+    one point at the end); ``config``: keys merged into config.yaml (nested dicts merge).
+    """
     task = np.atleast_2d(np.asarray(task, dtype=float))
     if task.shape[0] == 1 and task.ndim == 2 and task.shape[1] > 8:
         task = task.T
@@ -55,8 +61,10 @@ def write_run(
     rcfg: dict = {"name": reward}
     if max_reward is not None:
         rcfg["max_reward"] = max_reward
-    cfg = {"algo": {"name": algo}, "reward": rcfg, "seed": seed,
+    cfg = {"algo": {"name": algo, "double": algo.startswith("ddqn"), "lr": 0.0008},
+           "reward": rcfg, "seed": seed, "name": root.name, "run": name,
            "env": {"name": "paper", "max_steps": ep_len}, "train": {"total_steps": total}}
+    _merge(cfg, config or {})
     (run / "config.yaml").write_text(yaml.safe_dump(cfg))
     rows = {
         "step": np.repeat(steps, n_ag),
@@ -78,12 +86,23 @@ def write_run(
         (run / "summary.json").write_text(json.dumps(
             {"status": status, "step": last, "episodes": n_ep, "wall_s": 12.5}))
     if eval_deliveries is not None:
-        ev = pd.DataFrame({"step": [total] * n_ag, "agent": range(n_ag),
-                           "task_return": [0.0] * n_ag, "shaped_return": [0.0] * n_ag,
-                           "deliveries": [eval_deliveries / n_ag] * n_ag,
-                           "episodes": [5] * n_ag})
+        d = np.atleast_1d(np.asarray(eval_deliveries, dtype=float))
+        es = np.asarray(eval_steps if eval_steps is not None else [total] * len(d))
+        ev = pd.DataFrame({"step": np.repeat(es, n_ag), "agent": np.tile(range(n_ag), len(d)),
+                           "task_return": np.repeat(d / n_ag, n_ag),
+                           "shaped_return": np.repeat(d / n_ag, n_ag),
+                           "deliveries": np.repeat(d / n_ag, n_ag),
+                           "episodes": 5})
         ev.to_csv(run / "eval.csv", index=False)
     return run
+
+
+def _merge(into: dict, extra: dict) -> None:
+    for k, v in extra.items():
+        if isinstance(v, dict) and isinstance(into.get(k), dict):
+            _merge(into[k], v)
+        else:
+            into[k] = v
 
 
 def _mixed(deliv: np.ndarray, w: float = 0.6) -> np.ndarray:
@@ -101,22 +120,27 @@ def paper_like_sweep(
     fail: tuple[tuple[str, str, int], ...] = (("dqn", "sparse", 3),),
     running: tuple[tuple[str, str, int], ...] = (),
     baseline: bool = True,
+    algos: tuple[str, ...] = ("dqn", "ddqn"),
+    eval_every: int | None = None,
 ) -> Path:
     """A 2-agent {dqn, ddqn} x {sparse, dual} sweep whose curves look like the paper's.
 
     Sparse runs start learning at random steps in 100k-700k (DDQN a bit earlier and higher),
     dual runs at 100k-200k with a small shaped reward from the start; ``fail`` runs never learn,
-    ``running`` runs stop at 60% of ``total`` with status "running".
+    ``running`` runs stop at 60% of ``total`` with status "running"; greedy evaluation every
+    ``eval_every`` steps (default: 10 points per run) delivers a fifth of the training rate.
     """
     rng = np.random.default_rng(seed)
     n_ep = total // ep_len
     steps = ep_len * np.arange(1, n_ep + 1)
-    for algo in ("dqn", "ddqn"):
+    every = eval_every or total // 10
+    for algo in algos:
         for reward in ("sparse", "dual"):
             for s in range(seeds):
                 if reward == "sparse":
-                    lo, hi = (0.1, 0.7) if algo == "dqn" else (0.1, 0.5)
-                    plateau = rng.uniform(3.0, 9.0) + (1.0 if algo == "ddqn" else 0.0)
+                    ddqn = algo.startswith("ddqn")
+                    lo, hi = (0.1, 0.5) if ddqn else (0.1, 0.7)
+                    plateau = rng.uniform(3.0, 9.0) + (1.0 if ddqn else 0.0)
                 else:
                     lo, hi, plateau = 0.1, 0.2, rng.uniform(8.0, 9.5)
                 onset = rng.uniform(lo, hi) * total
@@ -136,10 +160,12 @@ def paper_like_sweep(
                 n = n_ep
                 if (algo, reward, s) in running:
                     status, n = "running", int(0.6 * n_ep)
+                es = np.arange(every, int(steps[n - 1]) + 1, every)
+                greedy = 0.2 * rate[np.searchsorted(steps, es)]
                 write_run(root, f"{algo}-{reward}-s{s}", algo=algo, reward=reward, seed=s,
                           task=task[:n], shaped=shaped[:n], deliveries=deliv[:n],
                           steps=steps[:n], ep_len=ep_len, status=status, total_steps=total,
-                          eval_deliveries=float(deliv[-50:].sum(axis=1).mean()))
+                          eval_deliveries=greedy, eval_steps=es)
     if baseline:
         (root / "baseline.json").write_text(json.dumps({
             "layout": "paper", "policy": "bfs", "deliveries_per_episode": 16.2,

@@ -78,26 +78,7 @@ def test_max_drawdown() -> None:
     assert np.isnan(stats.max_drawdown(np.zeros(3)))
 
 
-def test_bootstrap_ci_contains_true_mean_and_is_seeded() -> None:
-    rng = np.random.default_rng(1)
-    x = rng.normal(5.0, 1.0, size=30)
-    p, lo, hi = stats.bootstrap_ci(x, n_boot=2000, seed=0)
-    assert lo < 5.0 < hi and lo < p < hi
-    assert p == pytest.approx(x.mean())
-    assert stats.bootstrap_ci(x, seed=0) == (p, lo, hi)  # same seed, same interval
-    assert hi - lo < 1.0  # about 4 standard errors of 0.18
-
-
-def test_bootstrap_degenerate_when_all_equal_or_single() -> None:
-    assert stats.bootstrap_ci(np.array([2.0, 2.0, 2.0])) == (2.0, 2.0, 2.0)
-    assert stats.bootstrap_ci(np.array([7.0])) == (7.0, 7.0, 7.0)
-    assert all(np.isnan(stats.bootstrap_ci(np.array([]))))
-    assert stats.bootstrap_diff_ci(np.zeros(3), np.ones(4)) == (1.0, 1.0, 1.0)
-
-
-def test_bootstrap_diff_ci_sign() -> None:
-    rng = np.random.default_rng(2)
-    a, b = rng.normal(0.0, 1.0, 20), rng.normal(3.0, 1.0, 20)
-    p, lo, hi = stats.bootstrap_diff_ci(a, b)
-    assert 0.0 < lo < p < hi
-    assert p == pytest.approx(b.mean() - a.mean())
+@pytest.mark.parametrize(("episodes", "window"), [(2000, 50), (60, 2), (20, 1), (400, 10),
+                                                 (1e6, 50), (float("nan"), 1), (0, 1)])
+def test_auto_window_follows_run_length(episodes: float, window: int) -> None:
+    assert stats.auto_window(episodes) == window

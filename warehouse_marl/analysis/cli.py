@@ -2,7 +2,8 @@
 
 Outputs (``--out`` defaults to the sweep directory):
 ``<out>/summary.csv`` (per case), ``comparisons.csv``, ``runs.csv``, ``summary.md``,
-``<out>/figures/*.png|pdf`` and, with ``--report``, ``<out>/report.md``.
+``<out>/figures/*.png|pdf`` and, with ``--report``, ``<out>/report.md`` (with ``--versus``,
+the claims of other sweeps beside this one's).
 
 User mistakes (no such directory, no runs, malformed files, bad options) end with a one-line
 message on stderr and exit code 2, never a traceback.
@@ -14,8 +15,10 @@ import argparse
 import sys
 import time
 
+from warehouse_marl.analysis.cases import DEFAULT_BY
 from warehouse_marl.analysis.load import AnalysisError
-from warehouse_marl.analysis.report import analyse, describe_hardware, write_report
+from warehouse_marl.analysis.report import analyse, write_report
+from warehouse_marl.analysis.stats import AUTO_WINDOW_FRAC, AUTO_WINDOW_MAX
 from warehouse_marl.analysis.summary import Params
 
 __all__ = ["build_parser", "main"]
@@ -48,12 +51,20 @@ def build_parser() -> argparse.ArgumentParser:
         prog="wmarl plot",
         description="Figures 12-20 of the paper, summary tables and the reproduction report "
                     "from a sweep's result files.")
-    p.add_argument("sweep_dir", help="results/<sweep>: searched recursively for run directories")
+    p.add_argument("sweep_dir", help="results/<sweep>: searched recursively for run directories "
+                                     "(give it before the options that take several values)")
     p.add_argument("--out", default=None,
                    help="output directory (default: the sweep directory); figures go to "
                         "OUT/figures")
     p.add_argument("--smooth", type=_positive_int, default=_DEFAULTS.smooth,
-                   help=f"trailing-mean window in episodes (default {_DEFAULTS.smooth})")
+                   help=f"trailing-mean window in episodes (default: {AUTO_WINDOW_FRAC:.1%} of a "
+                        f"run's planned episodes, 1 to {AUTO_WINDOW_MAX})")
+    p.add_argument("--by", nargs="+", metavar="KEY", default=list(DEFAULT_BY),
+                   help="config keys that define a case (default: algo reward); a group name "
+                        "(algo) stands for its choice (algo.name), e.g. --by algo reward algo.lr")
+    p.add_argument("--ignore", nargs="+", metavar="KEY", default=[],
+                   help="config keys whose differences may be pooled into one case (by default "
+                        "runs differing in any key outside --by are refused)")
     p.add_argument("--threshold", type=float, default=None,
                    help="onset threshold on the agent-summed smoothed task return (default "
                         f"{_DEFAULTS.threshold_frac:g} x reward.max_reward, i.e. half a "
@@ -73,10 +84,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--formats", default="png,pdf",
                    help="comma-separated figure formats (default png,pdf)")
     p.add_argument("--report", action="store_true", help="also write OUT/report.md")
+    p.add_argument("--versus", nargs="+", metavar="SWEEP_DIR", default=[],
+                   help="with --report: judge the same claims on these sweeps too and set the "
+                        "verdicts side by side (e.g. results/paper-plus --versus results/paper)")
     p.add_argument("--hardware", default=None,
-                   help="hardware line for the report (default: this machine's CPU and OS)")
+                   help="hardware line for the report (default: from the sweep's sweep.json)")
     p.add_argument("--wall-time", type=float, default=None,
-                   help="the sweep's wall time in seconds, for the report")
+                   help="the sweep's wall time in seconds (default: from its sweep.json)")
     return p
 
 
@@ -93,17 +107,20 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wmarl plot: error: unsupported figure format(s) {bad or args.formats!r} "
               "(use png, pdf, svg)", file=sys.stderr)
         return 2
+    if args.versus and not args.report:
+        print("wmarl plot: error: --versus only changes the report: add --report",
+              file=sys.stderr)
+        return 2
     params = Params(smooth=args.smooth, threshold=args.threshold, final_frac=args.final_frac,
-                    zoom_frac=args.zoom, n_bins=args.bins, n_boot=args.bootstrap, seed=args.seed)
+                    zoom_frac=args.zoom, n_bins=args.bins, n_boot=args.bootstrap, seed=args.seed,
+                    by=tuple(args.by), ignore=tuple(args.ignore))
     t0 = time.perf_counter()
     try:
         result = analyse(args.sweep_dir, args.out, params=params, formats=formats,
-                         progress=print)
+                         progress=print, versus=args.versus)
         if args.report:
-            write_report(args.sweep_dir, result.out_dir / "report.md",
-                         hardware=args.hardware or describe_hardware(),
-                         wall_time_s=args.wall_time, extra={}, analysis=result,
-                         progress=print)
+            write_report(args.sweep_dir, result.out_dir / "report.md", hardware=args.hardware,
+                         wall_time_s=args.wall_time, analysis=result, progress=print)
     except AnalysisError as e:
         print(f"wmarl plot: error: {e}", file=sys.stderr)
         return 2

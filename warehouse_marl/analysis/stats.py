@@ -1,13 +1,16 @@
-"""Statistics for learning curves: smoothing, a common step grid, onsets, bootstrap, AUC.
+"""Statistics for learning curves: smoothing, a common step grid, onsets, AUC, drawdown.
 
 Kept free of pandas and plotting so that every number in the summary and the figures comes
-from a few small functions that the tests pin down with hand-computed answers.
+from a few small functions that the tests pin down with hand-computed answers. Intervals over
+seeds are in ``inference``.
 
 Conventions used throughout the analysis:
 
 - A *curve* is a per-episode series ordered by the env step at which each episode ended.
 - Smoothing is a trailing mean over episodes (the value at episode ``i`` only uses episodes
   ``<= i``), so an onset read off a smoothed curve is never earlier than the data allows.
+  The analysis smooths with full windows only (``min_periods = window``): the curve drawn is
+  the curve whose threshold crossing is the onset, so the two can never disagree.
 - Runs of one case end their episodes at different steps, so curves are compared on a common
   grid of fixed-width step bins: a bin holds the mean of the (smoothed) values of the episodes
   that *ended* in it, ``(left, right]``; a bin with no episode is NaN.
@@ -16,7 +19,6 @@ Conventions used throughout the analysis:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,10 +26,9 @@ import numpy as np
 __all__ = [
     "Grid",
     "auc",
+    "auto_window",
     "band",
     "bin_to_grid",
-    "bootstrap_ci",
-    "bootstrap_diff_ci",
     "make_grid",
     "max_drawdown",
     "nice_width",
@@ -55,6 +56,21 @@ def rolling_mean(values: np.ndarray, window: int, min_periods: int = 1) -> np.nd
     out = (csum[idx + 1] - csum[lo]) / count
     out[count < max(1, min_periods)] = np.nan
     return out
+
+
+AUTO_WINDOW_FRAC = 0.025  # auto smoothing: 2.5% of a run's planned episodes ...
+AUTO_WINDOW_MAX = 50  # ... at most 50 episodes (25k steps at paper scale, 1/40 of its 2,000)
+
+
+def auto_window(planned_episodes: float) -> int:
+    """Smoothing window adapted to the run length: 2.5% of its episodes, 1 to 50 episodes.
+
+    A fixed 50-episode window is 2.5% of a 1M-step paper run but most of a 60-episode demo run,
+    where the "curve" would be a running mean of a few lucky episodes.
+    """
+    if not planned_episodes or math.isnan(planned_episodes):
+        return 1
+    return int(min(AUTO_WINDOW_MAX, max(1, round(AUTO_WINDOW_FRAC * planned_episodes))))
 
 
 def nice_width(raw: float) -> int:
@@ -183,75 +199,3 @@ def max_drawdown(y: np.ndarray) -> float:
     if not pos.any():
         return float("nan")
     return float(np.max((peak[pos] - ya[pos]) / peak[pos]))
-
-
-def _resample_stat(
-    values: np.ndarray,
-    stat: Callable[[np.ndarray], np.ndarray],
-    n_boot: int,
-    rng: np.random.Generator,
-) -> np.ndarray:
-    """``stat`` over ``n_boot`` resamples (with replacement) of ``values``, vectorised.
-
-    ``stat`` receives an array ``[n_boot, n, ...]`` and must reduce axis 1.
-    """
-    n = values.shape[0]
-    idx = rng.integers(0, n, size=(n_boot, n))
-    return stat(values[idx])
-
-
-def _mean_axis1(a: np.ndarray) -> np.ndarray:
-    return a.mean(axis=1)
-
-
-def bootstrap_ci(
-    values: np.ndarray,
-    n_boot: int = 2000,
-    level: float = 0.95,
-    seed: int = 0,
-    stat: Callable[[np.ndarray], np.ndarray] = _mean_axis1,
-) -> tuple[float, float, float]:
-    """(point, low, high): percentile bootstrap interval of ``stat`` over seeds.
-
-    The point estimate is ``stat`` of the data itself. With one value, or all values equal, the
-    interval is degenerate (low == high == point): the data cannot say more, and the caller
-    reports the seed count beside it.
-    """
-    v = np.asarray(values, dtype=float)
-    if v.shape[0] == 0:
-        return (float("nan"),) * 3
-    point = float(stat(v[None, ...])[0])
-    if v.shape[0] == 1:
-        return point, point, point
-    rng = np.random.default_rng(seed)
-    boots = _resample_stat(v, stat, n_boot, rng)
-    alpha = (1.0 - level) / 2.0
-    lo, hi = np.quantile(boots, [alpha, 1.0 - alpha])
-    return point, float(min(lo, point)), float(max(hi, point))
-
-
-def bootstrap_diff_ci(
-    base: np.ndarray,
-    other: np.ndarray,
-    n_boot: int = 2000,
-    level: float = 0.95,
-    seed: int = 0,
-    stat: Callable[[np.ndarray], np.ndarray] = _mean_axis1,
-) -> tuple[float, float, float]:
-    """(point, low, high) of ``stat(other) - stat(base)``, resampling each group's seeds apart.
-
-    The two groups are independent runs (different reward models or algorithms), so each is
-    resampled on its own; the interval is the percentile interval of the differences.
-    """
-    a = np.asarray(base, dtype=float)
-    b = np.asarray(other, dtype=float)
-    if a.shape[0] == 0 or b.shape[0] == 0:
-        return (float("nan"),) * 3
-    point = float(stat(b[None, ...])[0] - stat(a[None, ...])[0])
-    if a.shape[0] == 1 and b.shape[0] == 1:
-        return point, point, point
-    rng = np.random.default_rng(seed)
-    boots = _resample_stat(b, stat, n_boot, rng) - _resample_stat(a, stat, n_boot, rng)
-    alpha = (1.0 - level) / 2.0
-    lo, hi = np.quantile(boots, [alpha, 1.0 - alpha])
-    return point, float(min(lo, point)), float(max(hi, point))

@@ -1,21 +1,23 @@
-"""Per-run and per-case numbers behind the figures and the claims, and the summary files.
+"""Per-run and per-case numbers behind the figures, the tables and the claims.
 
-One ``summarise`` call computes every smoothed curve, grid, onset and interval once; the figures,
-``summary.csv`` / ``summary.md`` and the report all read from its result, so a number in the
-report is the number in the table is the line in the figure.
+One ``summarise`` call groups the runs into cases (``cases.group_runs``) and computes every
+smoothed curve, grid, onset and interval once; the figures, ``summary.csv`` / ``summary.md``
+(``tables``) and the report all read from its result, so a number in the report is the number
+in the table is the line in the figure.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from warehouse_marl.analysis import inference as inf
 from warehouse_marl.analysis import stats
-from warehouse_marl.analysis.load import AnalysisError, Run, Sweep, case_label
+from warehouse_marl.analysis.cases import ALGO, DEFAULT_BY, REWARD, Case, Grouping, group_runs
+from warehouse_marl.analysis.inference import Estimate
+from warehouse_marl.analysis.load import AnalysisError, Run, Sweep, get_key
 
 __all__ = [
     "CaseStats",
@@ -23,21 +25,21 @@ __all__ = [
     "Params",
     "RunStats",
     "Summary",
-    "fmt_step",
     "summarise",
-    "write_summary",
 ]
 
 KINDS = ("task", "shaped")
 SPARSE, DUAL = "sparse", "dual"
-CI = tuple[float, float, float]
+NAN = inf.NAN
 
 
 @dataclass(frozen=True)
 class Params:
     """Analysis settings; every one is printed with the results it produced."""
 
-    smooth: int = 50  # episodes in the trailing mean (50 x 500 steps = 25k steps at paper scale)
+    # Episodes in the trailing mean; None: stats.auto_window (2.5% of the planned episodes,
+    # 1 to 50: 50 episodes = 25k steps at paper scale).
+    smooth: int | None = None
     # Onset threshold on the agent-summed, smoothed task return. None: threshold_frac x one
     # delivery's agent-summed task reward (= reward.max_reward under every relationship type).
     threshold: float | None = None
@@ -51,28 +53,8 @@ class Params:
     seed: int = 0  # bootstrap RNG seed
     min_seeds: int = 3  # fewer seeds in a case: its claims are "can't tell"
     similar_tol: float = 0.2  # "similar" = difference CI inside +-20% of the mean
-
-    def describe(self, threshold: float, bin_width: int) -> str:
-        """One paragraph stating every choice, for summary.md and the report."""
-        return (
-            f"Curves: agent-summed returns per episode, trailing mean over {self.smooth} episodes "
-            f"(fewer at the start), then averaged into {bin_width:,}-step bins of a grid shared by "
-            "all runs (a bin holds the episodes that ended in it); min/max/mean bands only where "
-            "every seed of the case has data. Onset: first episode-end step at which the smoothed "
-            f"agent-summed task return reaches {threshold:g} (full windows only); a complete run "
-            "without onset is a learning failure, an incomplete one is pending. Final return: mean "
-            f"agent-summed task return of the episodes in the last {self.final_frac:.0%} of each "
-            f"run's steps. AUC: trapezoid area under the binned task curve divided by the span it "
-            f"covers (an average return over training). Band width: mean over bins of max-min over "
-            f"seeds. Drawdown: largest relative drop of the binned task curve below its running "
-            f"maximum after the onset. Early shaped return: mean agent-summed shaped return in the "
-            f"first {self.early_frac:.0%} of the planned steps. Intervals: {self.level:.0%} "
-            f"percentile bootstrap over seeds, {self.n_boot} resamples, RNG seed {self.seed}; "
-            "differences resample each case's seeds independently (band-width differences over "
-            "the bins both cases cover). Resampling seeds can only narrow a min-max band, so "
-            "band-width intervals lean low. Onset differences count runs without onset at their "
-            "last step (a lower bound on their onset)."
-        )
+    by: tuple[str, ...] = DEFAULT_BY  # config keys that define a case
+    ignore: tuple[str, ...] = ()  # config keys whose differences are pooled over
 
 
 @dataclass
@@ -83,13 +65,14 @@ class RunStats:
     summed: pd.DataFrame  # per episode: step, task/shaped/deliveries (raw and *_smooth)
     per_agent: dict[int, pd.DataFrame]  # agent -> step, task_smooth, shaped_smooth
     binned: dict[str, np.ndarray]  # "task" | "shaped" | "deliveries" -> [n_bins]
+    evals: pd.DataFrame  # greedy evaluation per eval point, agent-summed
     onset: int | None
     final_task: float
     final_deliveries: float
     auc_task: float
     drawdown: float
     early_shaped: float
-    eval_deliveries: float
+    greedy_deliveries: float  # mean greedy deliveries per episode, final eval points
 
     @property
     def onset_or_last(self) -> float:
@@ -106,22 +89,26 @@ class RunStats:
 
 @dataclass
 class CaseStats:
-    """One case (algo, reward) over its seeds."""
+    """One case over its seeds."""
 
-    case: tuple[str, str]
+    case: Case
     runs: list[RunStats]
     matrix: dict[str, np.ndarray]  # kind -> [n_seeds, n_bins] binned smoothed curves
     bands: dict[str, dict[str, np.ndarray]]  # kind -> stats.band(matrix)
-    final_task: CI
-    final_deliveries: CI
-    auc_task: CI
-    band_width: dict[str, CI]  # kind -> (point, lo, hi)
-    early_shaped: CI
-    drawdown: CI  # over seeds with an onset
+    eval_steps: np.ndarray  # greedy-evaluation steps (union over seeds)
+    eval_band: dict[str, np.ndarray]  # stats.band of greedy deliveries at eval_steps
+    final_task: Estimate
+    final_task_iqm: Estimate
+    final_deliveries: Estimate
+    greedy_deliveries: Estimate
+    auc_task: Estimate
+    band_width: dict[str, Estimate]  # kind -> estimate
+    early_shaped: Estimate
+    drawdown: Estimate  # over seeds with an onset
 
     @property
     def label(self) -> str:
-        return case_label(self.case)
+        return self.case.label
 
     @property
     def n(self) -> int:
@@ -144,14 +131,17 @@ class CaseStats:
         return [r.onset for r in self.runs]
 
     @property
+    def n_onsets(self) -> int:
+        return sum(o is not None for o in self.onsets)
+
+    @property
     def onset_median(self) -> float:
         vals = [o for o in self.onsets if o is not None]
         return float(np.median(vals)) if vals else float("nan")
 
     @property
-    def eval_deliveries(self) -> float:
-        vals = [r.eval_deliveries for r in self.runs if not math.isnan(r.eval_deliveries)]
-        return float(np.mean(vals)) if vals else float("nan")
+    def has_eval(self) -> bool:
+        return any(len(r.evals) for r in self.runs)
 
 
 @dataclass
@@ -160,22 +150,11 @@ class Comparison:
 
     base: CaseStats
     other: CaseStats
-    metrics: dict[str, CI]
+    metrics: dict[str, Estimate]
 
     @property
     def label(self) -> str:
         return f"{self.other.label} - {self.base.label}"
-
-
-METRIC_NAMES = {
-    "final_task": "final task return",
-    "onset": "onset step",
-    "auc_task": "task-return AUC",
-    "band_width": "band width (task)",
-    "drawdown": "drawdown after onset",
-    "early_shaped": "early shaped return",
-    "final_deliveries": "final deliveries / episode",
-}
 
 
 @dataclass
@@ -184,15 +163,23 @@ class Summary:
 
     sweep: Sweep
     params: Params
+    grouping: Grouping
     threshold: float
+    window: int  # smoothing window in episodes
+    planned_episodes: float  # the shortest run's planned episodes (what the auto window used)
     grid: stats.Grid
-    cases: dict[tuple[str, str], CaseStats]
+    cases: dict[Case, CaseStats]
     comparisons: list[Comparison] = field(default_factory=list)
+    deliveries_match_task: bool = False  # every episode's task return = deliveries x max_reward
 
-    def describe(self) -> str:
-        return self.params.describe(self.threshold, self.grid.width)
+    def case(self, key: str) -> CaseStats:
+        """The case labelled ``key`` ('dqn-sparse'); KeyError when the sweep has none."""
+        for c, cs in self.cases.items():
+            if c.key == key:
+                return cs
+        raise KeyError(f"no case {key!r} (cases: {', '.join(c.key for c in self.cases)})")
 
-    def comparison(self, base: tuple[str, str], other: tuple[str, str]) -> Comparison | None:
+    def comparison(self, base: Case, other: Case) -> Comparison | None:
         for c in self.comparisons:
             if c.base.case == base and c.other.case == other:
                 return c
@@ -203,333 +190,268 @@ class Summary:
         b = self.sweep.baseline
         return float(b["deliveries_per_episode"]) if b else None
 
-    def cases_frame(self) -> pd.DataFrame:
-        """summary.csv: one row per case, parameters repeated so the file stands alone."""
-        rows = []
-        for cs in self.cases.values():
-            incomplete = [f"{r.run.name} ({r.run.status})" for r in cs.runs if not r.run.complete]
-            row = {
-                "case": f"{cs.case[0]}-{cs.case[1]}",
-                "algo": cs.case[0],
-                "reward": cs.case[1],
-                "n_runs": cs.n,
-                "n_complete": cs.n_complete,
-                "incomplete_runs": "; ".join(incomplete),
-                "onsets": "; ".join(
-                    f"{r.run.seed_label}: {r.onset if r.onset is not None else 'none'}"
-                    for r in cs.runs
-                ),
-                "onset_median": cs.onset_median,
-                "n_failures": cs.n_failures,
-                "n_pending": cs.n_pending,
-            }
-            for key, ci in (
-                ("final_task", cs.final_task),
-                ("auc_task", cs.auc_task),
-                ("band_width_task", cs.band_width["task"]),
-                ("band_width_shaped", cs.band_width["shaped"]),
-                ("drawdown", cs.drawdown),
-                ("early_shaped", cs.early_shaped),
-                ("final_deliveries", cs.final_deliveries),
-            ):
-                row[f"{key}_mean"], row[f"{key}_lo"], row[f"{key}_hi"] = ci
-            row["eval_deliveries_mean"] = cs.eval_deliveries
-            row["baseline_deliveries"] = self.baseline_deliveries
-            row.update(self._param_columns())
-            rows.append(row)
-        return pd.DataFrame(rows)
+    def share(self, deliveries: float) -> float:
+        """Deliveries as a fraction of the scripted planner's (NaN without baseline.json)."""
+        base = self.baseline_deliveries
+        return deliveries / base if base else float("nan")
 
-    def comparisons_frame(self) -> pd.DataFrame:
-        rows = []
-        for c in self.comparisons:
-            for m, (d, lo, hi) in c.metrics.items():
-                rows.append({
-                    "base": f"{c.base.case[0]}-{c.base.case[1]}",
-                    "other": f"{c.other.case[0]}-{c.other.case[1]}",
-                    "metric": m, "diff": d, "lo": lo, "hi": hi,
-                    "n_base": c.base.n, "n_other": c.other.n,
-                })
-        return pd.DataFrame(rows, columns=["base", "other", "metric", "diff", "lo", "hi",
-                                           "n_base", "n_other"])
+    @property
+    def smoothing_text(self) -> str:
+        """The window and how it was chosen, for every caption and the method paragraph."""
+        how = ("set with --smooth" if self.params.smooth is not None else
+               f"auto: {stats.AUTO_WINDOW_FRAC:.1%} of the {self.planned_episodes:,.0f} planned "
+               f"episodes per run, at most {stats.AUTO_WINDOW_MAX}")
+        unit = "episode" if self.window == 1 else "episodes"
+        return f"trailing mean over {self.window} {unit} ({how}; full windows only)"
 
-    def runs_frame(self) -> pd.DataFrame:
-        rows = []
-        for cs in self.cases.values():
-            for r in cs.runs:
-                rows.append({
-                    "run": r.run.name, "algo": r.run.algo, "reward": r.run.reward,
-                    "seed": r.run.seed, "status": r.run.status, "last_step": r.run.last_step,
-                    "total_steps": r.run.total_steps,
-                    "episodes": int(r.summed.shape[0]), "onset": r.onset,
-                    "final_task": r.final_task, "auc_task": r.auc_task,
-                    "drawdown": r.drawdown, "early_shaped": r.early_shaped,
-                    "final_deliveries": r.final_deliveries,
-                    "eval_deliveries": r.eval_deliveries,
-                    "wall_s": r.run.summary.get("wall_s"),
-                })
-        for run in self.sweep.empty:
-            rows.append({"run": run.name, "algo": run.algo, "reward": run.reward,
-                         "seed": run.seed, "status": run.status, "last_step": 0, "episodes": 0})
-        return pd.DataFrame(rows)
-
-    def _param_columns(self) -> dict[str, float | int]:
+    def describe(self) -> str:
+        """One paragraph stating every choice, for summary.md and the report."""
         p = self.params
-        return {"threshold": self.threshold, "smooth_episodes": p.smooth,
-                "final_frac": p.final_frac, "early_frac": p.early_frac,
-                "bin_width": self.grid.width, "n_boot": p.n_boot, "ci_level": p.level,
-                "boot_seed": p.seed}
-
-    def markdown(self) -> str:
-        """summary.md: parameters, case table, comparisons, incomplete runs."""
-        return "\n".join(_markdown(self))
-
-
-def fmt_step(v: float | int | None) -> str:
-    """Steps as '125k' / '1.2M' (table cells stay short); None/NaN as '-'."""
-    if v is None or (isinstance(v, float) and math.isnan(v)):
-        return "-"
-    v = float(v)
-    if abs(v) >= 1e6:
-        return f"{v / 1e6:.2f}M"
-    if abs(v) >= 1e4:
-        return f"{v / 1e3:.0f}k"
-    if abs(v) >= 1e3:
-        return f"{v / 1e3:.1f}k"
-    return f"{v:.0f}"
-
-
-def fmt_ci(ci: CI, step: bool = False, digits: int = 3) -> str:
-    p, lo, hi = ci
-    if math.isnan(p):
-        return "-"
-    f = fmt_step if step else (lambda x: f"{x:.{digits}g}")
-    if lo == hi == p:
-        return f"{f(p)}"
-    return f"{f(p)} [{f(lo)}, {f(hi)}]"
-
-
-def _markdown(s: Summary) -> list[str]:
-    out = [f"# Summary: {s.sweep.path}", "", f"Settings. {s.describe()}", ""]
-    out += baseline_lines(s) + case_table(s) + comparison_table(s) + incomplete_lines(s)
-    return out
-
-
-def baseline_lines(s: Summary) -> list[str]:
-    if s.baseline_deliveries is None:
-        return ["No `baseline.json` in the sweep: no scripted-planner reference.", ""]
-    b = s.sweep.baseline or {}
-    return [f"Scripted baseline (`baseline.json`, policy {b.get('policy', '?')}, layout "
-            f"{b.get('layout', '?')}): {s.baseline_deliveries:.3g} deliveries per episode (all "
-            f"agents) over {b.get('episodes', '?')} episodes of {b.get('episode_length', '?')} "
-            "steps.", ""]
-
-
-def case_table(s: Summary) -> list[str]:
-    """The per-case Markdown table (summary.md and the report)."""
-    lvl = f"{s.params.level:.0%} CI"
-    out = [
-        f"| case | runs (complete) | onset per seed | failures (pending) | final task return "
-        f"[{lvl}] | task AUC [{lvl}] | band width, task [{lvl}] | drawdown after onset | "
-        f"early shaped return | final deliveries / episode [{lvl}] |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for cs in s.cases.values():
-        onsets = ", ".join(fmt_step(o) if o is not None else "none" for o in cs.onsets)
-        out.append(
-            f"| {cs.label} | {cs.n} ({cs.n_complete}) | {onsets} | {cs.n_failures} "
-            f"({cs.n_pending}) | {fmt_ci(cs.final_task)} | {fmt_ci(cs.auc_task)} | "
-            f"{fmt_ci(cs.band_width['task'])} | {fmt_ci(cs.drawdown, digits=2)} | "
-            f"{fmt_ci(cs.early_shaped)} | {fmt_ci(cs.final_deliveries)} |"
+        return (
+            f"Cases: runs grouped by {' '.join(p.by)} (from each run's config.yaml); runs that "
+            "differ in any other key are not pooled. "
+            f"Curves: agent-summed returns per episode, {self.smoothing_text}: a curve starts "
+            "once its first window is full, so the drawn curve is the one the onset is read "
+            f"from. Then averaged into {self.grid.width:,}-step bins of a grid shared by all "
+            "runs (a bin holds the episodes that ended in it); min/max/mean bands only where "
+            "every seed of the case has data. Onset: first episode-end step at which the smoothed "
+            f"agent-summed task return reaches {self.threshold:g}; a complete run without onset "
+            "is a learning failure, an incomplete one is pending. Final return: mean "
+            f"agent-summed task return of the episodes in the last {p.final_frac:.0%} of each "
+            "run's steps; IQM: interquartile mean over seeds. Greedy deliveries: eval.csv "
+            f"(epsilon 0), agent-summed, mean of the evaluation points in the last "
+            f"{p.final_frac:.0%} of the run (at least the last one). AUC: trapezoid area under "
+            "the binned task curve divided by the span it covers (an average return over "
+            "training). Band width: mean over bins of max-min over seeds. Drawdown: largest "
+            "relative drop of the binned task curve below its running maximum after the onset. "
+            f"Early shaped return: mean agent-summed shaped return in the first "
+            f"{p.early_frac:.0%} of the planned steps. Intervals: {p.level:.0%} percentile "
+            f"bootstrap over seeds (scipy.stats.bootstrap), {p.n_boot} resamples, RNG seed "
+            f"{p.seed}; differences and P(improvement) resample each case's seeds on their own "
+            "(stratified by case; band-width differences over the bins both cases cover). "
+            "Resampling seeds can only narrow a min-max band, so band-width intervals lean low. "
+            "Onset differences count runs without onset at their last step (a lower bound on "
+            f"their onset). Detectable difference: (z at {p.level:.0%} two-sided + z at "
+            f"{inf.POWER:.0%} power) x the bootstrap standard error of the difference; seeds "
+            "needed: per case, for the observed difference to reach it (standard error "
+            "shrinking as 1/sqrt(seeds))."
         )
-    return out + [""]
-
-
-def comparison_table(s: Summary) -> list[str]:
-    """Differences between cases (second minus first) with their intervals."""
-    if not s.comparisons:
-        return []
-    lvl = f"{s.params.level:.0%} CI"
-    out = [f"Differences (second case minus first, {lvl}; onset in steps):", "",
-           "| comparison | " + " | ".join(METRIC_NAMES.values()) + " |",
-           "|---|" + "---|" * len(METRIC_NAMES)]
-    for c in s.comparisons:
-        cells = [fmt_ci(c.metrics[m], step=(m == "onset")) for m in METRIC_NAMES]
-        out.append(f"| {c.label} | " + " | ".join(cells) + " |")
-    return out + [""]
-
-
-def incomplete_lines(s: Summary) -> list[str]:
-    """Runs not marked done (running, crashed, no summary.json), and sweep warnings."""
-    inc = [r for cs in s.cases.values() for r in cs.runs if not r.run.complete]
-    out: list[str] = []
-    if inc or s.sweep.empty:
-        out += ["Incomplete runs (included up to their last row):", ""]
-        for r in inc:
-            total = r.run.total_steps
-            of = f" of {total:,}" if total else ""
-            out.append(f"- `{r.run.name}`: status {r.run.status}, last step "
-                       f"{r.run.last_step:,}{of}")
-        for run in s.sweep.empty:
-            out.append(f"- `{run.name}`: status {run.status}, no episode yet (left out)")
-        out.append("")
-    else:
-        out += ["All runs complete.", ""]
-    for w in s.sweep.warnings:
-        out.append(f"Note: {w}")
-    return out
 
 
 def _threshold(sweep: Sweep, params: Params) -> float:
     if params.threshold is not None:
         return float(params.threshold)
-    vals = set()
-    for r in sweep.runs:
-        rew = r.config.get("reward")
-        mr = rew.get("max_reward") if isinstance(rew, dict) else None
-        try:
-            vals.add(float(mr) if mr is not None else 1.0)
-        except (TypeError, ValueError):
-            vals.add(1.0)
+    vals = {_max_reward(r) for r in sweep.runs}
     max_reward = vals.pop() if len(vals) == 1 else 1.0
     return params.threshold_frac * max_reward
 
 
-def _run_stats(run: Run, grid: stats.Grid, params: Params, threshold: float) -> RunStats:
+def _max_reward(run: Run) -> float:
+    try:
+        return float(get_key(run.config, "reward.max_reward") or 1.0)
+    except (TypeError, ValueError):
+        return 1.0
+
+
+def _final_mask(steps: np.ndarray, last: int, frac: float) -> np.ndarray:
+    """The last ``frac`` of a run's steps; at least its last point."""
+    mask = steps > last * (1.0 - frac)
+    if len(steps) and not mask.any():
+        mask = steps == steps.max()
+    return mask
+
+
+def _run_stats(run: Run, grid: stats.Grid, params: Params, threshold: float, window: int
+               ) -> RunStats:
     summed = run.summed()
     for col in ("task_return", "shaped_return", "deliveries"):
-        summed[f"{col}_smooth"] = stats.rolling_mean(summed[col].to_numpy(), params.smooth)
+        summed[f"{col}_smooth"] = stats.rolling_mean(summed[col].to_numpy(), window,
+                                                     min_periods=window)
     steps = summed["step"].to_numpy()
-    full = stats.rolling_mean(summed["task_return"].to_numpy(), params.smooth,
-                              min_periods=params.smooth)
-    onset = stats.onset_step(steps, full, threshold)
+    onset = stats.onset_step(steps, summed["task_return_smooth"].to_numpy(), threshold)
     binned = {
-        "task": stats.bin_to_grid(steps, summed["task_return_smooth"].to_numpy(), grid),
-        "shaped": stats.bin_to_grid(steps, summed["shaped_return_smooth"].to_numpy(), grid),
-        "deliveries": stats.bin_to_grid(steps, summed["deliveries_smooth"].to_numpy(), grid),
+        kind: stats.bin_to_grid(steps, summed[f"{col}_smooth"].to_numpy(), grid)
+        for kind, col in (("task", "task_return"), ("shaped", "shaped_return"),
+                          ("deliveries", "deliveries"))
     }
     per_agent = {}
     for agent, df in run.episodes.groupby("agent", sort=True):
         per_agent[int(agent)] = pd.DataFrame({
             "step": df["step"].to_numpy(),
-            "task_smooth": stats.rolling_mean(df["task_return"].to_numpy(), params.smooth),
-            "shaped_smooth": stats.rolling_mean(df["shaped_return"].to_numpy(), params.smooth),
+            "task_smooth": stats.rolling_mean(df["task_return"].to_numpy(), window, window),
+            "shaped_smooth": stats.rolling_mean(df["shaped_return"].to_numpy(), window, window),
         })
     last = run.last_step
-    tail = summed[summed["step"] > last * (1.0 - params.final_frac)]
+    tail = summed[_final_mask(steps, last, params.final_frac)]
     planned = run.total_steps or last
     head = summed[summed["step"] <= max(planned * params.early_frac, steps[0])]
     drawdown = float("nan")
     if onset is not None:
-        after = binned["task"][grid.edges[1:] >= onset]
-        drawdown = stats.max_drawdown(after)
-    ev = float("nan")
-    if run.eval is not None and len(run.eval):
-        last_eval = run.eval[run.eval["step"] == run.eval["step"].max()]
-        ev = float(last_eval["deliveries"].sum())
+        drawdown = stats.max_drawdown(binned["task"][grid.edges[1:] >= onset])
+    evals = run.eval_summed()
+    greedy = float("nan")
+    if len(evals):
+        es = evals["step"].to_numpy()
+        greedy = float(evals["deliveries"][_final_mask(es, max(last, int(es.max())),
+                                                       params.final_frac)].mean())
     return RunStats(
-        run=run, summed=summed, per_agent=per_agent, binned=binned, onset=onset,
+        run=run, summed=summed, per_agent=per_agent, binned=binned, evals=evals, onset=onset,
         final_task=float(tail["task_return"].mean()),
         final_deliveries=float(tail["deliveries"].mean()),
         auc_task=stats.auc(grid.centres, binned["task"]), drawdown=drawdown,
-        early_shaped=float(head["shaped_return"].mean()), eval_deliveries=ev,
+        early_shaped=float(head["shaped_return"].mean()), greedy_deliveries=greedy,
     )
 
 
-def _band_width_stat(a: np.ndarray) -> np.ndarray:
-    """Bootstrap statistic: mean over bins of (max - min over resampled seeds); a: [B, n, bins]."""
-    return (a.max(axis=1) - a.min(axis=1)).mean(axis=-1)
+def _band_width_stat(a: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Mean over bins of (max - min over seeds); seeds on ``axis``, bins on axis 0."""
+    return (a.max(axis=axis) - a.min(axis=axis)).mean(axis=0)
+
+
+def _band_width_diff(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray:
+    return _band_width_stat(b, axis) - _band_width_stat(a, axis)
 
 
 def _full_columns(m: np.ndarray) -> np.ndarray:
     return m[:, ~np.isnan(m).any(axis=0)]
 
 
-def _case_stats(case: tuple[str, str], runs: list[RunStats], params: Params) -> CaseStats:
+def _finite(values: list[float]) -> np.ndarray:
+    a = np.asarray(values, dtype=float)
+    return a[~np.isnan(a)]
+
+
+def _eval_band(runs: list[RunStats]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    steps = np.unique(np.concatenate([r.evals["step"].to_numpy(float) for r in runs]))
+    m = np.full((len(runs), len(steps)), np.nan)
+    for i, r in enumerate(runs):
+        idx = np.searchsorted(steps, r.evals["step"].to_numpy(float))
+        m[i, idx] = r.evals["deliveries"].to_numpy(float)
+    return steps, stats.band(m)
+
+
+def _case_stats(case: Case, runs: list[RunStats], params: Params) -> CaseStats:
     kw = {"n_boot": params.n_boot, "level": params.level, "seed": params.seed}
     matrix = {k: np.vstack([r.binned[k] for r in runs]) for k in ("task", "shaped", "deliveries")}
     bands = {k: stats.band(m) for k, m in matrix.items()}
     bw = {}
     for k in KINDS:
         full = _full_columns(matrix[k])
-        bw[k] = (stats.bootstrap_ci(full, stat=_band_width_stat, **kw) if full.shape[1]
-                 else (float("nan"),) * 3)
-    dd = np.array([r.drawdown for r in runs])
+        bw[k] = inf.estimate(full, _band_width_stat, **kw) if full.shape[1] else NAN
+    final = _finite([r.final_task for r in runs])
+    eval_steps, eval_band = _eval_band(runs)
     return CaseStats(
-        case=case, runs=runs, matrix=matrix, bands=bands,
-        final_task=stats.bootstrap_ci(np.array([r.final_task for r in runs]), **kw),
-        final_deliveries=stats.bootstrap_ci(np.array([r.final_deliveries for r in runs]), **kw),
-        auc_task=stats.bootstrap_ci(np.array([r.auc_task for r in runs]), **kw),
+        case=case, runs=runs, matrix=matrix, bands=bands, eval_steps=eval_steps,
+        eval_band=eval_band,
+        final_task=inf.estimate(final, **kw),
+        final_task_iqm=inf.estimate(final, inf.iqm, **kw),
+        final_deliveries=inf.estimate(_finite([r.final_deliveries for r in runs]), **kw),
+        greedy_deliveries=inf.estimate(_finite([r.greedy_deliveries for r in runs]), **kw),
+        auc_task=inf.estimate(_finite([r.auc_task for r in runs]), **kw),
         band_width=bw,
-        early_shaped=stats.bootstrap_ci(np.array([r.early_shaped for r in runs]), **kw),
-        drawdown=stats.bootstrap_ci(dd[~np.isnan(dd)], **kw),
+        early_shaped=inf.estimate(_finite([r.early_shaped for r in runs]), **kw),
+        drawdown=inf.estimate(_finite([r.drawdown for r in runs]), **kw),
     )
+
+
+# Comparison metrics: name -> the RunStats attribute whose seeds are compared (None: special).
+METRICS = {
+    "final_task": "final_task",
+    "final_task_iqm": "final_task",
+    "p_improvement": "final_task",
+    "greedy_deliveries": "greedy_deliveries",
+    "final_deliveries": "final_deliveries",
+    "onset": "onset_or_last",
+    "auc_task": "auc_task",
+    "band_width": None,
+    "drawdown": "drawdown",
+    "early_shaped": "early_shaped",
+}
 
 
 def _compare(base: CaseStats, other: CaseStats, params: Params) -> Comparison:
     kw = {"n_boot": params.n_boot, "level": params.level, "seed": params.seed}
 
-    def diff(attr: str) -> CI:
-        a = np.array([getattr(r, attr) for r in base.runs], dtype=float)
-        b = np.array([getattr(r, attr) for r in other.runs], dtype=float)
-        return stats.bootstrap_diff_ci(a[~np.isnan(a)], b[~np.isnan(b)], **kw)
+    def seeds(cs: CaseStats, attr: str) -> np.ndarray:
+        return _finite([getattr(r, attr) for r in cs.runs])
 
+    metrics: dict[str, Estimate] = {}
+    for name, attr in METRICS.items():
+        if attr is None:
+            continue
+        a, b = seeds(base, attr), seeds(other, attr)
+        if name == "final_task_iqm":
+            metrics[name] = inf.diff_estimate(a, b, inf.iqm, **kw)
+        elif name == "p_improvement":
+            metrics[name] = inf.diff_estimate(a, b, paired_stat=inf.probability_of_improvement,
+                                              **kw)
+        else:
+            metrics[name] = inf.diff_estimate(a, b, **kw)
     # Band widths are compared over the bins where both cases have every seed, so that a case
     # whose runs are still going is not compared on a different stretch of training.
     ma, mb = base.matrix["task"], other.matrix["task"]
     both = ~np.isnan(ma).any(axis=0) & ~np.isnan(mb).any(axis=0)
-    bw = (stats.bootstrap_diff_ci(ma[:, both], mb[:, both], stat=_band_width_stat, **kw)
-          if both.any() else (float("nan"),) * 3)
-    return Comparison(base=base, other=other, metrics={
-        "final_task": diff("final_task"),
-        "onset": diff("onset_or_last"),
-        "auc_task": diff("auc_task"),
-        "band_width": bw,
-        "drawdown": diff("drawdown"),
-        "early_shaped": diff("early_shaped"),
-        "final_deliveries": diff("final_deliveries"),
-    })
+    metrics["band_width"] = (inf.diff_estimate(ma[:, both], mb[:, both],
+                                               paired_stat=_band_width_diff, **kw)
+                             if both.any() else NAN)
+    return Comparison(base=base, other=other, metrics={m: metrics[m] for m in METRICS})
+
+
+def _deliveries_match_task(runs: list[Run]) -> bool:
+    """Each episode's agent-summed task return equals its deliveries x max_reward (mixed rule)."""
+    for r in runs:
+        s = r.summed()
+        if not np.allclose(s["task_return"].to_numpy(float),
+                           s["deliveries"].to_numpy(float) * _max_reward(r), atol=1e-4):
+            return False
+    return True
+
+
+def _comparisons(cases: dict[Case, CaseStats], params: Params) -> list[Comparison]:
+    """Each non-sparse reward against sparse with the same other keys (the paper's question),
+    then DDQN against DQN with the same other keys (its side remark)."""
+    comps = []
+    keys = list(cases)
+    for c in keys:
+        if c.reward_role == SPARSE:
+            continue
+        for b in keys:
+            if b.reward_role == SPARSE and b.differs_only_in(c, REWARD):
+                comps.append(_compare(cases[b], cases[c], params))
+    for c in keys:
+        if not c.double:
+            continue
+        for b in keys:
+            if not b.double and b.differs_only_in(c, ALGO):
+                comps.append(_compare(cases[b], cases[c], params))
+    return comps
 
 
 def summarise(sweep: Sweep, params: Params | None = None) -> Summary:
-    """Compute every curve and number of the analysis from a loaded sweep."""
+    """Group the runs into cases and compute every curve and number of the analysis."""
     params = params or Params()
-    if params.smooth < 1:
-        raise AnalysisError(f"smoothing window must be >= 1 episode, got {params.smooth}")
+    if params.smooth is not None and params.smooth < 1:
+        raise AnalysisError(f"--smooth: the window must be >= 1 episode, got {params.smooth}")
+    grouping = group_runs(sweep.runs, params.by, params.ignore)
     threshold = _threshold(sweep, params)
     max_step = max(r.last_step for r in sweep.runs)
     if max_step <= 0:
         raise AnalysisError(f"{sweep.path}: every episode row has step <= 0; nothing to plot")
+    planned = min(r.planned_episodes for r in sweep.runs)
+    window = params.smooth if params.smooth is not None else stats.auto_window(planned)
     max_len = 1
     for r in sweep.runs:
         if "length" in r.episodes.columns:
-            lengths = pd.to_numeric(r.episodes["length"], errors="coerce").dropna()
+            lengths = r.episodes["length"].dropna()
             if len(lengths):
                 max_len = max(max_len, int(lengths.max()))
     grid = stats.make_grid(max_step, params.n_bins, min_width=max_len)
     cases = {}
-    for case, runs in sweep.cases.items():
-        rs = [_run_stats(r, grid, params, threshold) for r in runs]
+    for case, runs in grouping.cases.items():
+        rs = [_run_stats(r, grid, params, threshold, window) for r in runs]
         cases[case] = _case_stats(case, rs, params)
-    comps = []
-    # Every non-sparse reward against sparse with the same algorithm (the paper's main question),
-    # then DDQN against DQN with the same reward (its side remark).
-    for (algo, reward), cs in cases.items():
-        if reward != SPARSE and (algo, SPARSE) in cases:
-            comps.append(_compare(cases[(algo, SPARSE)], cs, params))
-    for (algo, reward), cs in cases.items():
-        if algo == "ddqn" and ("dqn", reward) in cases:
-            comps.append(_compare(cases[("dqn", reward)], cs, params))
-    return Summary(sweep=sweep, params=params, threshold=threshold, grid=grid, cases=cases,
-                   comparisons=comps)
+    return Summary(sweep=sweep, params=params, grouping=grouping, threshold=threshold,
+                   window=window, planned_episodes=planned, grid=grid, cases=cases,
+                   comparisons=_comparisons(cases, params),
+                   deliveries_match_task=_deliveries_match_task(sweep.runs))
 
-
-def write_summary(summary: Summary, out_dir: str | Path) -> list[Path]:
-    """summary.csv (cases), comparisons.csv, runs.csv and summary.md into ``out_dir``."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "summary.csv", out / "comparisons.csv", out / "runs.csv", out / "summary.md"]
-    summary.cases_frame().to_csv(paths[0], index=False)
-    summary.comparisons_frame().to_csv(paths[1], index=False)
-    summary.runs_frame().to_csv(paths[2], index=False)
-    paths[3].write_text(summary.markdown() + "\n")
-    return paths
