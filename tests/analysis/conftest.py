@@ -15,8 +15,19 @@ import pandas as pd
 import pytest
 import yaml
 
-COLUMNS = ["step", "episode", "agent", "shaped_return", "task_return", "deliveries",
-           "completions", "length", "epsilon", "loss", "q_mean"]
+COLUMNS = [
+    "step",
+    "episode",
+    "agent",
+    "shaped_return",
+    "task_return",
+    "deliveries",
+    "completions",
+    "length",
+    "epsilon",
+    "loss",
+    "q_mean",
+]
 
 
 def write_run(
@@ -61,9 +72,15 @@ def write_run(
     rcfg: dict = {"name": reward}
     if max_reward is not None:
         rcfg["max_reward"] = max_reward
-    cfg = {"algo": {"name": algo, "double": algo.startswith("ddqn"), "lr": 0.0008},
-           "reward": rcfg, "seed": seed, "name": root.name, "run": name,
-           "env": {"name": "paper", "max_steps": ep_len}, "train": {"total_steps": total}}
+    cfg = {
+        "algo": {"name": algo, "double": algo.startswith("ddqn"), "lr": 0.0008},
+        "reward": rcfg,
+        "seed": seed,
+        "name": root.name,
+        "run": name,
+        "env": {"name": "paper", "max_steps": ep_len},
+        "train": {"total_steps": total},
+    }
     _merge(cfg, config or {})
     (run / "config.yaml").write_text(yaml.safe_dump(cfg))
     rows = {
@@ -83,16 +100,22 @@ def write_run(
     df.to_csv(run / "episodes.csv", index=False)
     if status is not None:
         last = int(steps[-1]) if n_ep else 0
-        (run / "summary.json").write_text(json.dumps(
-            {"status": status, "step": last, "episodes": n_ep, "wall_s": 12.5}))
+        (run / "summary.json").write_text(
+            json.dumps({"status": status, "step": last, "episodes": n_ep, "wall_s": 12.5})
+        )
     if eval_deliveries is not None:
         d = np.atleast_1d(np.asarray(eval_deliveries, dtype=float))
         es = np.asarray(eval_steps if eval_steps is not None else [total] * len(d))
-        ev = pd.DataFrame({"step": np.repeat(es, n_ag), "agent": np.tile(range(n_ag), len(d)),
-                           "task_return": np.repeat(d / n_ag, n_ag),
-                           "shaped_return": np.repeat(d / n_ag, n_ag),
-                           "deliveries": np.repeat(d / n_ag, n_ag),
-                           "episodes": 5})
+        ev = pd.DataFrame(
+            {
+                "step": np.repeat(es, n_ag),
+                "agent": np.tile(range(n_ag), len(d)),
+                "task_return": np.repeat(d / n_ag, n_ag),
+                "shaped_return": np.repeat(d / n_ag, n_ag),
+                "deliveries": np.repeat(d / n_ag, n_ag),
+                "episodes": 5,
+            }
+        )
         ev.to_csv(run / "eval.csv", index=False)
     return run
 
@@ -162,14 +185,34 @@ def paper_like_sweep(
                     status, n = "running", int(0.6 * n_ep)
                 es = np.arange(every, int(steps[n - 1]) + 1, every)
                 greedy = 0.2 * rate[np.searchsorted(steps, es)]
-                write_run(root, f"{algo}-{reward}-s{s}", algo=algo, reward=reward, seed=s,
-                          task=task[:n], shaped=shaped[:n], deliveries=deliv[:n],
-                          steps=steps[:n], ep_len=ep_len, status=status, total_steps=total,
-                          eval_deliveries=greedy, eval_steps=es)
+                write_run(
+                    root,
+                    f"{algo}-{reward}-s{s}",
+                    algo=algo,
+                    reward=reward,
+                    seed=s,
+                    task=task[:n],
+                    shaped=shaped[:n],
+                    deliveries=deliv[:n],
+                    steps=steps[:n],
+                    ep_len=ep_len,
+                    status=status,
+                    total_steps=total,
+                    eval_deliveries=greedy,
+                    eval_steps=es,
+                )
     if baseline:
-        (root / "baseline.json").write_text(json.dumps({
-            "layout": "paper", "policy": "bfs", "deliveries_per_episode": 16.2,
-            "episodes": 20, "episode_length": ep_len}))
+        (root / "baseline.json").write_text(
+            json.dumps(
+                {
+                    "layout": "paper",
+                    "policy": "bfs",
+                    "deliveries_per_episode": 16.2,
+                    "episodes": 20,
+                    "episode_length": ep_len,
+                }
+            )
+        )
     return root
 
 

@@ -76,10 +76,14 @@ def test_standard_error_shrinks_as_assumed() -> None:
     """seeds_needed assumes se ~ 1/sqrt(seeds): check it on the bootstrap itself."""
     rng = np.random.default_rng(3)
     small = inf.diff_estimate(rng.normal(0, 1, 5), rng.normal(0, 1, 5), n_boot=4000)
-    se_small = [inf.diff_estimate(rng.normal(0, 1, 5), rng.normal(0, 1, 5), n_boot=1000, seed=i).se
-                for i in range(40)]
-    se_large = [inf.diff_estimate(rng.normal(0, 1, 20), rng.normal(0, 1, 20), n_boot=1000,
-                                  seed=i).se for i in range(40)]
+    se_small = [
+        inf.diff_estimate(rng.normal(0, 1, 5), rng.normal(0, 1, 5), n_boot=1000, seed=i).se
+        for i in range(40)
+    ]
+    se_large = [
+        inf.diff_estimate(rng.normal(0, 1, 20), rng.normal(0, 1, 20), n_boot=1000, seed=i).se
+        for i in range(40)
+    ]
     ratio = np.mean(se_small) / np.mean(se_large)
     assert ratio == pytest.approx(2.0, rel=0.25)  # sqrt(20 / 5)
     assert small.se > 0

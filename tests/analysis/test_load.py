@@ -36,9 +36,11 @@ def _append(run: Path, text: str, name: str = "episodes.csv") -> None:
 
 
 def test_torn_last_line_of_a_running_run_is_skipped_with_a_warning(
-        tmp_path: Path, make_run: Callable) -> None:
-    run = make_run(tmp_path, "r0", algo="dqn", reward="sparse", seed=0, task=np.ones((5, 2)),
-                   status="running")
+    tmp_path: Path, make_run: Callable
+) -> None:
+    run = make_run(
+        tmp_path, "r0", algo="dqn", reward="sparse", seed=0, task=np.ones((5, 2)), status="running"
+    )
     _append(run, "3000,5,0,1.0,")  # killed mid-write: 5 of 11 fields, no line end
     sweep = load_sweep(tmp_path)
     assert len(sweep.runs[0].episodes) == 10
@@ -47,8 +49,7 @@ def test_torn_last_line_of_a_running_run_is_skipped_with_a_warning(
     assert "episodes.csv line 12" in w and "expected 11 fields, got 5" in w and "skipped" in w
 
 
-def test_torn_last_line_of_a_finished_run_is_an_error(tmp_path: Path, make_run: Callable
-                                                       ) -> None:
+def test_torn_last_line_of_a_finished_run_is_an_error(tmp_path: Path, make_run: Callable) -> None:
     run = make_run(tmp_path, "r0", algo="dqn", reward="sparse", seed=0, task=np.ones((5, 2)))
     # All fields there, but no line end: the last number may be cut short.
     _append(run, "3000,5,0,1,1,0,0,500,0.1,,")
@@ -57,17 +58,22 @@ def test_torn_last_line_of_a_finished_run_is_an_error(tmp_path: Path, make_run: 
     assert str(run) in str(e.value) and "\n" not in str(e.value)
 
 
-@pytest.mark.parametrize(("row", "why"), [
-    ("3000,5,0,1.0,abc,0,0,500,0.1,,\n", "task_return 'abc' is not a number"),
-    ("3000,5,0,1.0,,0,0,500,0.1,,\n", "task_return is empty"),
-    ("3000.5,5,0,1.0,1.0,0,0,500,0.1,,\n", "step '3000.5' is not an integer"),
-    ("3000,5,0,1.0,1.0\n", "expected 11 fields, got 5"),
-    ("3000,5,0,1.0,inf,0,0,500,0.1,,\n", "task_return 'inf' is not a number"),
-])
+@pytest.mark.parametrize(
+    ("row", "why"),
+    [
+        ("3000,5,0,1.0,abc,0,0,500,0.1,,\n", "task_return 'abc' is not a number"),
+        ("3000,5,0,1.0,,0,0,500,0.1,,\n", "task_return is empty"),
+        ("3000.5,5,0,1.0,1.0,0,0,500,0.1,,\n", "step '3000.5' is not an integer"),
+        ("3000,5,0,1.0,1.0\n", "expected 11 fields, got 5"),
+        ("3000,5,0,1.0,inf,0,0,500,0.1,,\n", "task_return 'inf' is not a number"),
+    ],
+)
 def test_garbage_rows_are_errors_naming_file_and_line(
-        tmp_path: Path, make_run: Callable, row: str, why: str) -> None:
-    run = make_run(tmp_path, "r0", algo="dqn", reward="sparse", seed=0, task=np.ones((5, 2)),
-                   status="running")
+    tmp_path: Path, make_run: Callable, row: str, why: str
+) -> None:
+    run = make_run(
+        tmp_path, "r0", algo="dqn", reward="sparse", seed=0, task=np.ones((5, 2)), status="running"
+    )
     _append(run, row + "3500,6,0,1,1,0,0,500,0.1,,\n")  # a good row after it: not a torn tail
     with pytest.raises(AnalysisError) as e:
         load_sweep(tmp_path)
@@ -75,8 +81,15 @@ def test_garbage_rows_are_errors_naming_file_and_line(
 
 
 def test_bad_eval_row_is_an_error_too(tmp_path: Path, make_run: Callable) -> None:
-    run = make_run(tmp_path, "r0", algo="dqn", reward="sparse", seed=0, task=np.ones((5, 2)),
-                   eval_deliveries=1.0)
+    run = make_run(
+        tmp_path,
+        "r0",
+        algo="dqn",
+        reward="sparse",
+        seed=0,
+        task=np.ones((5, 2)),
+        eval_deliveries=1.0,
+    )
     _append(run, "x,0,0,0,0,5\n", "eval.csv")
     with pytest.raises(AnalysisError, match=r"eval.csv line 4: step 'x' is not a number"):
         load_sweep(tmp_path)
@@ -108,8 +121,15 @@ def test_errors_are_one_line(tmp_path: Path, make_run: Callable) -> None:
     (tmp_path / "x.txt").write_text("hello")
     with pytest.raises(AnalysisError, match="not a directory"):
         load_sweep(tmp_path / "x.txt")
-    make_run(tmp_path, "r0", algo="dqn", reward="sparse", seed=0, task=np.ones((5, 2)),
-             drop_columns=("task_return", "deliveries"))
+    make_run(
+        tmp_path,
+        "r0",
+        algo="dqn",
+        reward="sparse",
+        seed=0,
+        task=np.ones((5, 2)),
+        drop_columns=("task_return", "deliveries"),
+    )
     with pytest.raises(AnalysisError, match=r"missing column\(s\) task_return, deliveries") as e:
         load_sweep(tmp_path)
     assert "\n" not in str(e.value)

@@ -19,8 +19,10 @@ def test_rolling_mean_trailing_and_min_periods() -> None:
         stats.rolling_mean(x, 0)
 
 
-@pytest.mark.parametrize(("raw", "nice"), [(0.3, 1), (1000, 1000), (1234, 2000), (2100, 2500),
-                                            (4999, 5000), (5001, 10000), (37, 50)])
+@pytest.mark.parametrize(
+    ("raw", "nice"),
+    [(0.3, 1), (1000, 1000), (1234, 2000), (2100, 2500), (4999, 5000), (5001, 10000), (37, 50)],
+)
 def test_nice_width(raw: float, nice: int) -> None:
     assert stats.nice_width(raw) == nice
 
@@ -78,7 +80,9 @@ def test_max_drawdown() -> None:
     assert np.isnan(stats.max_drawdown(np.zeros(3)))
 
 
-@pytest.mark.parametrize(("episodes", "window"), [(2000, 50), (60, 2), (20, 1), (400, 10),
-                                                 (1e6, 50), (float("nan"), 1), (0, 1)])
+@pytest.mark.parametrize(
+    ("episodes", "window"),
+    [(2000, 50), (60, 2), (20, 1), (400, 10), (1e6, 50), (float("nan"), 1), (0, 1)],
+)
 def test_auto_window_follows_run_length(episodes: float, window: int) -> None:
     assert stats.auto_window(episodes) == window

@@ -30,8 +30,17 @@ def test_band_exact_on_designed_grid(tmp_path: Path, make_run: Callable) -> None
         expected.append(a0 + a1)
         # Seed 1's episodes end half an episode later: binning must still put one in each bin.
         steps = EP * np.arange(1, n_ep + 1) - (EP // 2 if s == 1 else 0)
-        make_run(tmp_path, f"r{s}", algo="dqn", reward="sparse", seed=s,
-                  task=np.stack([a0, a1], axis=1), steps=steps, ep_len=EP, total_steps=n_ep * EP)
+        make_run(
+            tmp_path,
+            f"r{s}",
+            algo="dqn",
+            reward="sparse",
+            seed=s,
+            task=np.stack([a0, a1], axis=1),
+            steps=steps,
+            ep_len=EP,
+            total_steps=n_ep * EP,
+        )
     sm = summarise(load_sweep(tmp_path), Params(smooth=1, n_bins=20))
     assert sm.grid.width == EP and len(sm.grid) == n_ep
     cs = sm.case("dqn-sparse")
@@ -48,9 +57,17 @@ def test_band_exact_on_designed_grid(tmp_path: Path, make_run: Callable) -> None
 
 def test_band_stops_where_a_seed_stops(tmp_path: Path, make_run: Callable) -> None:
     for s, n in enumerate((20, 20, 12)):
-        make_run(tmp_path, f"r{s}", algo="dqn", reward="dual", seed=s,
-                  task=np.ones((n, 2)), ep_len=EP, status="done" if n == 20 else "running",
-                  total_steps=20 * EP)
+        make_run(
+            tmp_path,
+            f"r{s}",
+            algo="dqn",
+            reward="dual",
+            seed=s,
+            task=np.ones((n, 2)),
+            ep_len=EP,
+            status="done" if n == 20 else "running",
+            total_steps=20 * EP,
+        )
     sm = summarise(load_sweep(tmp_path), Params(smooth=1, n_bins=20))
     b = sm.case("dqn-dual").bands["task"]
     assert b["full"][:12].all() and not b["full"][12:].any()
@@ -62,8 +79,16 @@ def test_onsets_failures_and_pending(tmp_path: Path, make_run: Callable) -> None
     ks = {0: 5, 1: 12, 2: 30, 3: None, 4: None}
     for s, k in ks.items():
         status = "running" if s == 4 else "done"
-        make_run(tmp_path, f"r{s}", algo="ddqn", reward="sparse", seed=s,
-                  task=_step_task(n_ep, k), ep_len=EP, status=status)
+        make_run(
+            tmp_path,
+            f"r{s}",
+            algo="ddqn",
+            reward="sparse",
+            seed=s,
+            task=_step_task(n_ep, k),
+            ep_len=EP,
+            status=status,
+        )
     sweep = load_sweep(tmp_path)
     cs = summarise(sweep, Params(smooth=1)).case("ddqn-sparse")
     assert cs.onsets == [EP * 6, EP * 13, EP * 31, None, None]  # step = end of episode k
@@ -84,8 +109,16 @@ def test_one_lucky_episode_is_not_an_onset(tmp_path: Path, make_run: Callable) -
 
 
 def test_threshold_from_max_reward_and_explicit(tmp_path: Path, make_run: Callable) -> None:
-    make_run(tmp_path, "r0", algo="dqn", reward="sparse", seed=0,
-              task=_step_task(10, 2) * 2, ep_len=EP, max_reward=2.0)
+    make_run(
+        tmp_path,
+        "r0",
+        algo="dqn",
+        reward="sparse",
+        seed=0,
+        task=_step_task(10, 2) * 2,
+        ep_len=EP,
+        max_reward=2.0,
+    )
     sweep = load_sweep(tmp_path)
     assert summarise(sweep).threshold == 1.0
     assert summarise(sweep, Params(threshold=0.25)).threshold == 0.25
@@ -114,9 +147,17 @@ def test_final_uses_last_fraction_of_steps(tmp_path: Path, make_run: Callable) -
 def test_greedy_deliveries_final_points_and_share(tmp_path: Path, make_run: Callable) -> None:
     es = np.array([5000, 10000, 15000, 19000, 20000])
     for s, scale in enumerate((1.0, 2.0, 3.0)):
-        make_run(tmp_path, f"r{s}", algo="dqn", reward="sparse", seed=s, task=np.zeros((20, 2)),
-                 ep_len=EP, eval_deliveries=scale * np.array([9.0, 9.0, 9.0, 1.0, 3.0]),
-                 eval_steps=es)
+        make_run(
+            tmp_path,
+            f"r{s}",
+            algo="dqn",
+            reward="sparse",
+            seed=s,
+            task=np.zeros((20, 2)),
+            ep_len=EP,
+            eval_deliveries=scale * np.array([9.0, 9.0, 9.0, 1.0, 3.0]),
+            eval_steps=es,
+        )
     (tmp_path / "baseline.json").write_text('{"deliveries_per_episode": 8.0}')
     sm = summarise(load_sweep(tmp_path), Params(smooth=1, n_boot=200))
     cs = sm.case("dqn-sparse")
@@ -134,12 +175,27 @@ def test_duplicated_deliveries_columns_left_out(tmp_path: Path, make_run: Callab
     deliv = np.zeros((20, 2))
     deliv[10:, 0] = 1  # agent 0 delivers once per episode from episode 10: mixed 0.6 / 0.4
     for s in range(3):
-        make_run(tmp_path / "mixed", f"r{s}", algo="dqn", reward="sparse", seed=s,
-                 task=np.stack([0.6 * deliv[:, 0], 0.4 * deliv[:, 0]], axis=1),
-                 deliveries=deliv, ep_len=EP)
+        make_run(
+            tmp_path / "mixed",
+            f"r{s}",
+            algo="dqn",
+            reward="sparse",
+            seed=s,
+            task=np.stack([0.6 * deliv[:, 0], 0.4 * deliv[:, 0]], axis=1),
+            deliveries=deliv,
+            ep_len=EP,
+        )
         # A team reward paying each delivery to both robots: task return = 2 x deliveries.
-        make_run(tmp_path / "team", f"r{s}", algo="dqn", reward="sparse", seed=s,
-                 task=np.stack([deliv[:, 0], deliv[:, 0]], axis=1), deliveries=deliv, ep_len=EP)
+        make_run(
+            tmp_path / "team",
+            f"r{s}",
+            algo="dqn",
+            reward="sparse",
+            seed=s,
+            task=np.stack([deliv[:, 0], deliv[:, 0]], axis=1),
+            deliveries=deliv,
+            ep_len=EP,
+        )
     mixed = summarise(load_sweep(tmp_path / "mixed"), Params(smooth=1, n_boot=200))
     team = summarise(load_sweep(tmp_path / "team"), Params(smooth=1, n_boot=200))
     assert mixed.deliveries_match_task and not team.deliveries_match_task
@@ -152,10 +208,26 @@ def test_duplicated_deliveries_columns_left_out(tmp_path: Path, make_run: Callab
 
 def test_window_adapts_to_run_length_and_is_stated(tmp_path: Path, make_run: Callable) -> None:
     for s in range(2):
-        make_run(tmp_path / "short", f"r{s}", algo="dqn", reward="sparse", seed=s,
-                 task=np.ones((60, 2)), ep_len=500, total_steps=30_000)
-        make_run(tmp_path / "long", f"r{s}", algo="dqn", reward="sparse", seed=s,
-                 task=np.ones((400, 2)), ep_len=500, total_steps=1_000_000)
+        make_run(
+            tmp_path / "short",
+            f"r{s}",
+            algo="dqn",
+            reward="sparse",
+            seed=s,
+            task=np.ones((60, 2)),
+            ep_len=500,
+            total_steps=30_000,
+        )
+        make_run(
+            tmp_path / "long",
+            f"r{s}",
+            algo="dqn",
+            reward="sparse",
+            seed=s,
+            task=np.ones((400, 2)),
+            ep_len=500,
+            total_steps=1_000_000,
+        )
     short = summarise(load_sweep(tmp_path / "short"))
     assert short.window == 2  # 2.5% of 60 planned episodes
     assert "trailing mean over 2 episodes (auto: 2.5% of the 60 planned" in short.describe()
@@ -180,10 +252,24 @@ def test_drawn_curve_is_the_onset_curve(tmp_path: Path, make_run: Callable) -> N
 
 def test_iqm_and_probability_of_improvement(tmp_path: Path, make_run: Callable) -> None:
     for s, level in enumerate((1.0, 2.0, 3.0, 4.0, 100.0)):
-        make_run(tmp_path, f"a{s}", algo="dqn", reward="sparse", seed=s,
-                 task=np.full((20, 2), level / 2), ep_len=EP)
-        make_run(tmp_path, f"b{s}", algo="dqn", reward="dual", seed=s,
-                 task=np.full((20, 2), (level + 200) / 2), ep_len=EP)
+        make_run(
+            tmp_path,
+            f"a{s}",
+            algo="dqn",
+            reward="sparse",
+            seed=s,
+            task=np.full((20, 2), level / 2),
+            ep_len=EP,
+        )
+        make_run(
+            tmp_path,
+            f"b{s}",
+            algo="dqn",
+            reward="dual",
+            seed=s,
+            task=np.full((20, 2), (level + 200) / 2),
+            ep_len=EP,
+        )
     sm = summarise(load_sweep(tmp_path), Params(smooth=1, n_boot=300))
     # IQM of [1, 2, 3, 4, 100]: 25% of 5 cut is one value at each end -> mean of 2, 3, 4.
     assert sm.case("dqn-sparse").final_task_iqm.point == pytest.approx(3.0)
@@ -204,5 +290,6 @@ def test_analysis_imports_no_training_code() -> None:
             elif isinstance(node, ast.ImportFrom) and node.module:
                 names = [node.module]
             for n in names:
-                assert not n.startswith(("warehouse_marl.train", "warehouse_marl.agents",
-                                         "warehouse_marl.sim", "torch")), (f.name, n)
+                assert not n.startswith(
+                    ("warehouse_marl.train", "warehouse_marl.agents", "warehouse_marl.sim", "torch")
+                ), (f.name, n)

@@ -41,8 +41,19 @@ __all__ = [
 
 DEFAULT_BY = ("algo", "reward")
 # Keys that say where, how fast or under which name a run went, never what it learnt from.
-BOOKKEEPING = ("seed", "run", "name", "results_dir", "resume", "pack", "sweep", "train.progress",
-               "train.device", "train.torch_threads", "train.checkpoint_every")
+BOOKKEEPING = (
+    "seed",
+    "run",
+    "name",
+    "results_dir",
+    "resume",
+    "pack",
+    "sweep",
+    "train.progress",
+    "train.device",
+    "train.torch_threads",
+    "train.checkpoint_every",
+)
 ALGO, REWARD = "algo.name", "reward.name"
 # The paper's four test cases, in its figure order (Fig. 16: DQN, DDQN, DQN+dual, DDQN+dual).
 PAPER_ROLES = (("DQN", "sparse"), ("DDQN", "sparse"), ("DQN", "dual"), ("DDQN", "dual"))
@@ -105,8 +116,10 @@ class Case:
     @property
     def key(self) -> str:
         """Machine label: 'dqn-sparse', 'dqn-sparse-lr0.001' (summary.csv, figure names)."""
-        return "-".join(_show(v) if k.endswith(".name") or "." not in k
-                        else f"{k.rsplit('.', 1)[1]}{_show(v)}" for k, v in self.values)
+        return "-".join(
+            _show(v) if k.endswith(".name") or "." not in k else f"{k.rsplit('.', 1)[1]}{_show(v)}"
+            for k, v in self.values
+        )
 
     @property
     def label(self) -> str:
@@ -147,8 +160,13 @@ class Case:
     def sort_key(self) -> tuple:
         role = self.paper_role
         idx = PAPER_ROLES.index(role) if role else len(PAPER_ROLES)
-        return (tuple(_sort_value(v) for _, v in self.rest), idx, self.algo, self.reward,
-                tuple(_sort_value(v) for _, v in self.values))
+        return (
+            tuple(_sort_value(v) for _, v in self.rest),
+            idx,
+            self.algo,
+            self.reward,
+            tuple(_sort_value(v) for _, v in self.values),
+        )
 
     def differs_only_in(self, other: Case, key: str) -> bool:
         """Same grouping keys, same values except ``key``, which differs."""
@@ -175,13 +193,17 @@ def _top_keys(flats: list[dict[str, Any]]) -> str:
     return ", ".join(tops)
 
 
-def _check_keys(option: str, keys: Sequence[str], runs: list[Run], flats: list[dict[str, Any]]
-                ) -> None:
+def _check_keys(
+    option: str, keys: Sequence[str], runs: list[Run], flats: list[dict[str, Any]]
+) -> None:
     for k in keys:
-        if all(get_key(r.config, k) is None and k not in f for r, f in zip(runs, flats,
-                                                                          strict=True)):
-            raise AnalysisError(f"{option} {k}: no such key in the runs' config.yaml "
-                                f"(top-level keys: {_top_keys(flats)})")
+        if all(
+            get_key(r.config, k) is None and k not in f for r, f in zip(runs, flats, strict=True)
+        ):
+            raise AnalysisError(
+                f"{option} {k}: no such key in the runs' config.yaml "
+                f"(top-level keys: {_top_keys(flats)})"
+            )
 
 
 def _resolve(by: Sequence[str], runs: list[Run]) -> tuple[str, ...]:
@@ -192,8 +214,10 @@ def _resolve(by: Sequence[str], runs: list[Run]) -> tuple[str, ...]:
         vals = [get_key(r.config, k) for r in runs]
         if any(isinstance(v, dict) for v in vals):
             if not all(isinstance(v, dict) and "name" in v for v in vals):
-                raise AnalysisError(f"--by {k}: a config group without a 'name' in some run; "
-                                    f"name a key inside it (e.g. {k}.<key>)")
+                raise AnalysisError(
+                    f"--by {k}: a config group without a 'name' in some run; "
+                    f"name a key inside it (e.g. {k}.<key>)"
+                )
             out.append(f"{k}.name")
         else:
             out.append(k)
@@ -231,8 +255,9 @@ def _role_of(runs: list[Run]) -> tuple[str, str, bool]:
     return algo, reward, double
 
 
-def group_runs(runs: list[Run], by: Sequence[str] = DEFAULT_BY, ignore: Sequence[str] = ()
-               ) -> Grouping:
+def group_runs(
+    runs: list[Run], by: Sequence[str] = DEFAULT_BY, ignore: Sequence[str] = ()
+) -> Grouping:
     """Cases of ``runs`` by the keys ``by`` (rules in the module docstring)."""
     if not by:
         raise AnalysisError("--by: give at least one config key (default: algo reward)")
@@ -242,13 +267,16 @@ def group_runs(runs: list[Run], by: Sequence[str] = DEFAULT_BY, ignore: Sequence
     keys = _resolve(by, runs)
     skip = (*BOOKKEEPING, *ignore)
     all_keys = sorted({k for f in flats for k in f})
-    varying = [k for k in all_keys if not _under(k, skip)
-               and len({f.get(k, _MISSING) for f in flats}) > 1]
+    varying = [
+        k for k in all_keys if not _under(k, skip) and len({f.get(k, _MISSING) for f in flats}) > 1
+    ]
     outside = [k for k in varying if not _under(k, (*by, *keys))]
     if outside:
         raise AnalysisError(
-            f"runs differ outside the grouping ({' '.join(by)}) in {_describe(outside, runs, flats)}"
-            f": plot them apart, add the key to --by, or --ignore it")
+            f"runs differ outside the grouping ({' '.join(by)}) in "
+            f"{_describe(outside, runs, flats)}: plot them apart, add the key to --by, or "
+            "--ignore it"
+        )
     groups: dict[tuple, list[int]] = {}
     for i, r in enumerate(runs):
         vals = tuple((k, _freeze(get_key(r.config, k))) for k in keys)
@@ -263,23 +291,33 @@ def group_runs(runs: list[Run], by: Sequence[str] = DEFAULT_BY, ignore: Sequence
             k = inside[0]
             raise AnalysisError(
                 f"case {case.key}: its runs differ in {_describe(inside, members, mflats)}: "
-                f"add --by {k} to split them, or --ignore {k} to pool them")
-        order = sorted(range(len(members)), key=lambda j: (
-            str(type(members[j].seed)), members[j].seed, members[j].name))
+                f"add --by {k} to split them, or --ignore {k} to pool them"
+            )
+        order = sorted(
+            range(len(members)),
+            key=lambda j: (str(type(members[j].seed)), members[j].seed, members[j].name),
+        )
         members = [members[j] for j in order]
         mflats = [mflats[j] for j in order]
         for a in range(1, len(members)):
             if members[a].seed != members[a - 1].seed:
                 continue
-            same = all(mflats[a].get(k) == mflats[a - 1].get(k) for k in all_keys
-                       if not _under(k, BOOKKEEPING))
+            same = all(
+                mflats[a].get(k) == mflats[a - 1].get(k)
+                for k in all_keys
+                if not _under(k, BOOKKEEPING)
+            )
             pair = f"{members[a - 1].name} and {members[a].name}"
             if same:
-                raise AnalysisError(f"{pair}: the same run twice (same config and "
-                                    f"{members[a].seed_label}); a seed counts once: plot one "
-                                    "sweep at a time or remove the copy")
-            warnings.append(f"{pair}: same case and {members[a].seed_label} (they differ only "
-                            "in ignored keys); both kept")
+                raise AnalysisError(
+                    f"{pair}: the same run twice (same config and "
+                    f"{members[a].seed_label}); a seed counts once: plot one "
+                    "sweep at a time or remove the copy"
+                )
+            warnings.append(
+                f"{pair}: same case and {members[a].seed_label} (they differ only "
+                "in ignored keys); both kept"
+            )
         cases[case] = members
     ordered = {c: cases[c] for c in sorted(cases, key=Case.sort_key)}
     ignored: dict[str, list[str]] = {}
@@ -287,6 +325,7 @@ def group_runs(runs: list[Run], by: Sequence[str] = DEFAULT_BY, ignore: Sequence
         if _under(k, ignore) and not _under(k, BOOKKEEPING):
             vals = {f.get(k, _MISSING) for f in flats}
             if len(vals) > 1:
-                ignored[k] = sorted((_show(v) for v in vals))
-    return Grouping(by=tuple(by), keys=keys, cases=ordered, between=varying, ignored=ignored,
-                    warnings=warnings)
+                ignored[k] = sorted(_show(v) for v in vals)
+    return Grouping(
+        by=tuple(by), keys=keys, cases=ordered, between=varying, ignored=ignored, warnings=warnings
+    )

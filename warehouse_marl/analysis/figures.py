@@ -47,8 +47,15 @@ from matplotlib.ticker import FuncFormatter
 
 from warehouse_marl.analysis.cases import PAPER_ROLES
 from warehouse_marl.analysis.files import write_bytes
-from warehouse_marl.analysis.summary import DUAL, KINDS, SPARSE, CaseStats, Comparison, RunStats, \
-    Summary
+from warehouse_marl.analysis.summary import (
+    DUAL,
+    KINDS,
+    SPARSE,
+    CaseStats,
+    Comparison,
+    RunStats,
+    Summary,
+)
 
 __all__ = ["FigureInfo", "render_all"]
 
@@ -67,14 +74,25 @@ OTHER_COLOURS = ["tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan",
 SEED_COLOURS = [matplotlib.colormaps["tab10"](i) for i in range(10)]
 # Sized for the report: PNGs are at most 1,000 px wide (10 in at 100 dpi), shown at about
 # 900 px, so 11-point text stays about 14 px high.
-RC = {"font.size": 11, "axes.titlesize": 11.5, "axes.labelsize": 11, "legend.fontsize": 9.5,
-      "figure.titlesize": 12, "xtick.labelsize": 10, "ytick.labelsize": 10,
-      "svg.hashsalt": "wmarl", "path.simplify": True}
+RC = {
+    "font.size": 11,
+    "axes.titlesize": 11.5,
+    "axes.labelsize": 11,
+    "legend.fontsize": 9.5,
+    "figure.titlesize": 12,
+    "xtick.labelsize": 10,
+    "ytick.labelsize": 10,
+    "svg.hashsalt": "wmarl",
+    "path.simplify": True,
+}
 PNG_DPI = 100
 WIDTH = 10.0  # inches
 # No dates, so that a re-plot of the same data gives the same bytes.
-METADATA = {"png": {"Software": None}, "pdf": {"CreationDate": None, "Producer": None},
-            "svg": {"Date": None}}
+METADATA = {
+    "png": {"Software": None},
+    "pdf": {"CreationDate": None, "Producer": None},
+    "svg": {"Date": None},
+}
 
 
 @dataclass(frozen=True)
@@ -105,8 +123,11 @@ def _colour(summary: Summary, cs: CaseStats) -> str:
     role = cs.case.paper_role
     if role and not cs.case.rest and _unique_role(summary, cs):
         return ROLE_COLOURS[role]
-    others = [c for c in summary.cases.values() if c.case.paper_role is None or c.case.rest
-              or not _unique_role(summary, c)]
+    others = [
+        c
+        for c in summary.cases.values()
+        if c.case.paper_role is None or c.case.rest or not _unique_role(summary, c)
+    ]
     return OTHER_COLOURS[others.index(cs) % len(OTHER_COLOURS)]
 
 
@@ -193,8 +214,13 @@ def _per_agent(summary: Summary, cs: CaseStats, kind: str) -> Made:
             df = r.per_agent.get(agent)
             if df is None:
                 continue
-            ax.plot(df["step"], df[f"{kind}_smooth"], lw=1.1, color=SEED_COLOURS[j % 10],
-                    label=_run_label(r))
+            ax.plot(
+                df["step"],
+                df[f"{kind}_smooth"],
+                lw=1.1,
+                color=SEED_COLOURS[j % 10],
+                label=_run_label(r),
+            )
         ax.set_title(f"{_letter(i)} Agent {agent + 1}")
         ax.set_xlim(0, summary.grid.end)
         _steps_axis(ax)
@@ -202,11 +228,15 @@ def _per_agent(summary: Summary, cs: CaseStats, kind: str) -> Made:
             ax.set_ylabel(KIND_YLABEL[kind])
     axes[0].legend(loc="upper left", title=f"{cs.n} seeds")
     prefix = f"Fig. {num}" if num else "Per-agent curves"
-    _suptitle(fig, f"{prefix}: {cs.label}, {KIND_TITLE[kind]}\n"
-                   f"per agent, one line per seed ({_smooth_short(summary)})")
+    _suptitle(
+        fig,
+        f"{prefix}: {cs.label}, {KIND_TITLE[kind]}\n"
+        f"per agent, one line per seed ({_smooth_short(summary)})",
+    )
     stem = f"fig{num}_{kind}" if num else f"agents_{cs.case.key}_{kind}"
-    caption = (f"{prefix}: {cs.label}, {kind} return of each agent, each seed "
-               f"({summary.smoothing_text}).")
+    caption = (
+        f"{prefix}: {cs.label}, {kind} return of each agent, each seed ({summary.smoothing_text})."
+    )
     return fig, stem, caption
 
 
@@ -214,15 +244,28 @@ def _band_axes(ax: Axes, summary: Summary, cs: CaseStats, kind: str, xmax: float
     b = cs.bands[kind]
     x = summary.grid.centres
     keep = b["full"] & ((x <= xmax) if xmax is not None else True)
-    ax.fill_between(x, np.where(keep, b["min"], np.nan), np.where(keep, b["max"], np.nan),
-                    color="0.6", alpha=0.55, lw=0, label=f"min-max over {cs.n} seeds")
-    ax.plot(x, np.where(keep, b["mean"], np.nan), color="tab:orange", lw=1.6,
-            label=f"mean over {cs.n} seeds")
+    ax.fill_between(
+        x,
+        np.where(keep, b["min"], np.nan),
+        np.where(keep, b["max"], np.nan),
+        color="0.6",
+        alpha=0.55,
+        lw=0,
+        label=f"min-max over {cs.n} seeds",
+    )
+    ax.plot(
+        x,
+        np.where(keep, b["mean"], np.nan),
+        color="tab:orange",
+        lw=1.6,
+        label=f"mean over {cs.n} seeds",
+    )
     ax.set_xlim(0, xmax if xmax is not None else summary.grid.end)
 
 
-def _bands(summary: Summary, kind: str, cases: list[CaseStats], xmax: float | None,
-           title: str) -> Figure:
+def _bands(
+    summary: Summary, kind: str, cases: list[CaseStats], xmax: float | None, title: str
+) -> Figure:
     rows, cols = _layout(len(cases))
     fig = Figure(figsize=(WIDTH, 3.3 * rows + 1.2), layout="constrained")
     axes = _grid_axes(fig, len(cases))
@@ -240,55 +283,93 @@ def _bands(summary: Summary, kind: str, cases: list[CaseStats], xmax: float | No
 
 def _fig16(summary: Summary, kind: str) -> Made:
     cases = list(summary.cases.values())
-    fig = _bands(summary, kind, cases, None,
-                 f"Fig. 16: agent-summed {KIND_TITLE[kind]}\nmin-max over seeds (gray) and "
-                 f"mean (orange), only where every seed has data; {_grid_text(summary)}")
-    return fig, f"fig16_{kind}", (
-        f"Fig. 16: min-max band over seeds (gray) and mean (orange) of the agent-summed "
-        f"{kind} return per case ({summary.smoothing_text}; {summary.grid.width:,}-step bins).")
+    fig = _bands(
+        summary,
+        kind,
+        cases,
+        None,
+        f"Fig. 16: agent-summed {KIND_TITLE[kind]}\nmin-max over seeds (gray) and "
+        f"mean (orange), only where every seed has data; {_grid_text(summary)}",
+    )
+    return (
+        fig,
+        f"fig16_{kind}",
+        (
+            f"Fig. 16: min-max band over seeds (gray) and mean (orange) of the agent-summed "
+            f"{kind} return per case ({summary.smoothing_text}; {summary.grid.width:,}-step bins)."
+        ),
+    )
 
 
 def _fig17(summary: Summary, kind: str) -> Made:
     fig = Figure(figsize=(WIDTH * 0.85, 5.4), layout="constrained")
     ax = fig.subplots()
     for cs in summary.cases.values():
-        ax.plot(summary.grid.centres, cs.bands[kind]["mean"], color=_colour(summary, cs), lw=1.8,
-                label=f"{cs.label} (mean of {cs.n} seeds)")
+        ax.plot(
+            summary.grid.centres,
+            cs.bands[kind]["mean"],
+            color=_colour(summary, cs),
+            lw=1.8,
+            label=f"{cs.label} (mean of {cs.n} seeds)",
+        )
     _steps_axis(ax)
     ax.set_xlim(0, summary.grid.end)
     ax.set_ylabel(f"agent-summed {KIND_YLABEL[kind]}")
     fig.legend(loc="outside lower center", ncols=2)
-    _suptitle(fig, f"Fig. 17: mean over seeds by test case\n{KIND_TITLE[kind]}\n"
-                   f"{_grid_text(summary)}")
-    return fig, f"fig17_{kind}", (
-        f"Fig. 17: each case's mean agent-summed {kind} return over seeds "
-        f"({summary.smoothing_text}; {summary.grid.width:,}-step bins).")
+    _suptitle(
+        fig, f"Fig. 17: mean over seeds by test case\n{KIND_TITLE[kind]}\n{_grid_text(summary)}"
+    )
+    return (
+        fig,
+        f"fig17_{kind}",
+        (
+            f"Fig. 17: each case's mean agent-summed {kind} return over seeds "
+            f"({summary.smoothing_text}; {summary.grid.width:,}-step bins)."
+        ),
+    )
 
 
 def _paper_panel_order(summary: Summary) -> list[CaseStats]:
     """Fig. 18's order: DQN, DQN+dual, DDQN, DDQN+dual, then the other cases."""
     order = [("DQN", SPARSE), ("DQN", DUAL), ("DDQN", SPARSE), ("DDQN", DUAL)]
     cases = list(summary.cases.values())
-    return sorted(cases, key=lambda cs: (
-        order.index(cs.case.paper_role) if cs.case.paper_role in order else len(order),
-        cases.index(cs)))
+    return sorted(
+        cases,
+        key=lambda cs: (
+            order.index(cs.case.paper_role) if cs.case.paper_role in order else len(order),
+            cases.index(cs),
+        ),
+    )
 
 
 def _fig18(summary: Summary, kind: str) -> Made:
     xmax = summary.params.zoom_frac * summary.grid.end
-    fig = _bands(summary, kind, _paper_panel_order(summary), xmax,
-                 f"Fig. 18: the first {summary.params.zoom_frac:.0%} of training, agent-summed "
-                 f"{KIND_TITLE[kind]}\nmin-max over seeds (gray) and mean (orange); "
-                 f"{_grid_text(summary)}")
-    return fig, f"fig18_{kind}", (
-        f"Fig. 18: early training (first {summary.params.zoom_frac:.0%} of steps): band and mean "
-        f"of the agent-summed {kind} return per case; shows whether any reward arrives early "
-        f"({summary.smoothing_text}).")
+    fig = _bands(
+        summary,
+        kind,
+        _paper_panel_order(summary),
+        xmax,
+        f"Fig. 18: the first {summary.params.zoom_frac:.0%} of training, agent-summed "
+        f"{KIND_TITLE[kind]}\nmin-max over seeds (gray) and mean (orange); "
+        f"{_grid_text(summary)}",
+    )
+    return (
+        fig,
+        f"fig18_{kind}",
+        (
+            f"Fig. 18: early training (first {summary.params.zoom_frac:.0%} of steps): band "
+            f"and mean of the agent-summed {kind} return per case; shows whether any reward "
+            f"arrives early ({summary.smoothing_text})."
+        ),
+    )
 
 
 def _onset_pairs(summary: Summary) -> list[Comparison]:
-    return [c for c in summary.comparisons
-            if (c.base.case.reward_role, c.other.case.reward_role) == (SPARSE, DUAL)]
+    return [
+        c
+        for c in summary.comparisons
+        if (c.base.case.reward_role, c.other.case.reward_role) == (SPARSE, DUAL)
+    ]
 
 
 def _onset_window(summary: Summary, cases: list[CaseStats]) -> float:
@@ -300,8 +381,11 @@ def _onset_window(summary: Summary, cases: list[CaseStats]) -> float:
 def _onset_fig(summary: Summary, pair: Comparison, kind: str) -> Made:
     cases = [pair.base, pair.other]
     role = pair.base.case.algo_role
-    numbered = (not pair.base.case.rest and _unique_role(summary, pair.base)
-                and _unique_role(summary, pair.other))
+    numbered = (
+        not pair.base.case.rest
+        and _unique_role(summary, pair.base)
+        and _unique_role(summary, pair.other)
+    )
     num = {"DQN": 19, "DDQN": 20}[role] if numbered else None
     full = num == 20 or (num is None and role == "DDQN")
     xmax = float(summary.grid.end) if full else _onset_window(summary, cases)
@@ -312,16 +396,24 @@ def _onset_fig(summary: Summary, pair: Comparison, kind: str) -> Made:
         for j, r in enumerate(cs.runs):
             df = r.summed[r.summed["step"] <= xmax]
             colour = SEED_COLOURS[j % 10]
-            ons = f"onset {_steps_text(r.onset)}" if r.onset is not None else (
-                "no onset" if r.run.complete else "no onset yet")
+            ons = (
+                f"onset {_steps_text(r.onset)}"
+                if r.onset is not None
+                else ("no onset" if r.run.complete else "no onset yet")
+            )
             ax.plot(df["step"], df[col], lw=1.1, color=colour, label=f"{_run_label(r)}: {ons}")
             if r.onset is not None and r.onset <= xmax:
                 ax.axvline(r.onset, color=colour, ls=":", lw=1.2)
                 y = r.summed.loc[r.summed["step"] == r.onset, col]
                 ax.plot([r.onset], [float(y.iloc[0])], "o", color=colour, ms=5)
         if kind == "task":
-            ax.axhline(summary.threshold, color="k", ls="--", lw=1.0,
-                       label=f"onset threshold {summary.threshold:g}")
+            ax.axhline(
+                summary.threshold,
+                color="k",
+                ls="--",
+                lw=1.0,
+                label=f"onset threshold {summary.threshold:g}",
+            )
         ax.set_xlim(0, xmax)
         ax.set_title(_case_title(i, cs))
         _steps_axis(ax)
@@ -330,19 +422,28 @@ def _onset_fig(summary: Summary, pair: Comparison, kind: str) -> Made:
         ax.legend(loc="upper left", fontsize=8.5)
     what = "over the whole run" if full else "zoomed to the onsets"
     prefix = f"Fig. {num}" if num else f"Onsets, {pair.base.label} vs {pair.other.label}"
-    onset_def = (f"onset = first step where the curve reaches the dashed threshold "
-                 f"{summary.threshold:g} (dot, dotted line)" if kind == "task" else
-                 "dotted: onset, read from the task return")
-    _suptitle(fig, f"{prefix}: sparse vs dual, each seed, {KIND_TITLE[kind]}\n"
-                   f"{what}; {onset_def}; {_smooth_short(summary)}")
+    onset_def = (
+        f"onset = first step where the curve reaches the dashed threshold "
+        f"{summary.threshold:g} (dot, dotted line)"
+        if kind == "task"
+        else "dotted: onset, read from the task return"
+    )
+    _suptitle(
+        fig,
+        f"{prefix}: sparse vs dual, each seed, {KIND_TITLE[kind]}\n"
+        f"{what}; {onset_def}; {_smooth_short(summary)}",
+    )
     stem = f"fig{num}_{kind}" if num else f"onset_{pair.base.case.key}_{kind}"
-    caption = (f"{prefix}: {pair.base.label} vs {pair.other.label}, each seed's agent-summed "
-               f"{kind} return {what}; {onset_def} ({summary.smoothing_text}).")
+    caption = (
+        f"{prefix}: {pair.base.label} vs {pair.other.label}, each seed's agent-summed "
+        f"{kind} return {what}; {onset_def} ({summary.smoothing_text})."
+    )
     return fig, stem, caption
 
 
-def _planner_axis(ax: Axes, summary: Summary, top: float, label_axis: bool = True,
-                  note: bool = True) -> str:
+def _planner_axis(
+    ax: Axes, summary: Summary, top: float, label_axis: bool = True, note: bool = True
+) -> str:
     """Scale the y axis to the learners (``top``), add a % of planner right axis, and draw the
     planner's level as a line or, when it lies above, as a labelled box. Returns a caption note.
     """
@@ -350,8 +451,9 @@ def _planner_axis(ax: Axes, summary: Summary, top: float, label_axis: bool = Tru
     ax.set_ylim(0, top)
     if not base:
         return "no baseline.json: no planner reference"
-    sec = ax.secondary_yaxis("right", functions=(lambda d: 100.0 * d / base,
-                                                 lambda p: p * base / 100.0))
+    sec = ax.secondary_yaxis(
+        "right", functions=(lambda d: 100.0 * d / base, lambda p: p * base / 100.0)
+    )
     if label_axis:
         sec.set_ylabel("% of the scripted planner")
     bl = summary.sweep.baseline or {}
@@ -360,9 +462,15 @@ def _planner_axis(ax: Axes, summary: Summary, top: float, label_axis: bool = Tru
         ax.axhline(base, color="k", ls="--", lw=1.2, label=label)
         return f"the {label} is the dashed line"
     if note:
-        ax.annotate(f"{label}\n(= 100%, {base / top:.0f}x this axis; off scale)",
-                    xy=(0.99, 0.99), xycoords="axes fraction", ha="right", va="top",
-                    fontsize=9, bbox={"boxstyle": "round", "fc": "white", "ec": "0.5"})
+        ax.annotate(
+            f"{label}\n(= 100%, {base / top:.0f}x this axis; off scale)",
+            xy=(0.99, 0.99),
+            xycoords="axes fraction",
+            ha="right",
+            va="top",
+            fontsize=9,
+            bbox={"boxstyle": "round", "fc": "white", "ec": "0.5"},
+        )
     return f"the {label} lies off this scale: the right axis gives percent of it"
 
 
@@ -380,8 +488,14 @@ def _deliveries(summary: Summary) -> Made:
     for cs in summary.cases.values():
         b = cs.bands["deliveries"]
         colour = _colour(summary, cs)
-        ax.fill_between(x, np.where(b["full"], b["min"], np.nan),
-                        np.where(b["full"], b["max"], np.nan), color=colour, alpha=0.15, lw=0)
+        ax.fill_between(
+            x,
+            np.where(b["full"], b["min"], np.nan),
+            np.where(b["full"], b["max"], np.nan),
+            color=colour,
+            alpha=0.15,
+            lw=0,
+        )
         ax.plot(x, b["mean"], color=colour, lw=1.8, label=f"{cs.label} (mean, min-max band)")
     top = _top(cs.bands["deliveries"]["max"] for cs in summary.cases.values())
     note = _planner_axis(ax, summary, top)
@@ -389,12 +503,20 @@ def _deliveries(summary: Summary) -> Made:
     ax.set_xlim(0, summary.grid.end)
     ax.set_ylabel("training deliveries / episode (all robots)")
     fig.legend(loc="outside lower center", ncols=2)
-    _suptitle(fig, "Training deliveries per episode (with exploration): mean and min-max over "
-                   f"seeds\n{_grid_text(summary)}")
-    return fig, "fig_deliveries", (
-        "Deliveries per episode during training (all robots, epsilon-greedy) per case, mean and "
-        f"min-max over seeds, on a scale that shows the learners; {note} "
-        f"({summary.smoothing_text}).")
+    _suptitle(
+        fig,
+        "Training deliveries per episode (with exploration): mean and min-max over "
+        f"seeds\n{_grid_text(summary)}",
+    )
+    return (
+        fig,
+        "fig_deliveries",
+        (
+            "Deliveries per episode during training (all robots, epsilon-greedy) per case, "
+            f"mean and min-max over seeds, on a scale that shows the learners; {note} "
+            f"({summary.smoothing_text})."
+        ),
+    )
 
 
 def _eval_fig(summary: Summary) -> Made:
@@ -411,15 +533,36 @@ def _eval_fig(summary: Summary) -> Made:
     for i, (ax, cs) in enumerate(zip(axes, cases, strict=True)):
         b, steps = cs.eval_band, cs.eval_steps
         full = b["full"]
-        ax.fill_between(steps, np.where(full, b["min"], np.nan), np.where(full, b["max"], np.nan),
-                        color="tab:blue", alpha=0.25, lw=0, label=f"greedy: min-max, {cs.n} seeds")
-        ax.plot(steps, np.where(full, b["mean"], np.nan), "o-", color="tab:blue", lw=1.6, ms=3,
-                label="greedy: mean")
-        ax.plot(x, cs.bands["deliveries"]["mean"], color="0.35", ls=":", lw=1.4,
-                label="training (epsilon-greedy): mean")
+        ax.fill_between(
+            steps,
+            np.where(full, b["min"], np.nan),
+            np.where(full, b["max"], np.nan),
+            color="tab:blue",
+            alpha=0.25,
+            lw=0,
+            label=f"greedy: min-max, {cs.n} seeds",
+        )
+        ax.plot(
+            steps,
+            np.where(full, b["mean"], np.nan),
+            "o-",
+            color="tab:blue",
+            lw=1.6,
+            ms=3,
+            label="greedy: mean",
+        )
+        ax.plot(
+            x,
+            cs.bands["deliveries"]["mean"],
+            color="0.35",
+            ls=":",
+            lw=1.4,
+            label="training (epsilon-greedy): mean",
+        )
         last_col = i % cols == cols - 1 or i == len(cases) - 1
-        note = _planner_axis(ax, summary, top, label_axis=last_col, note=i == min(cols,
-                                                                                  len(cases)) - 1)
+        note = _planner_axis(
+            ax, summary, top, label_axis=last_col, note=i == min(cols, len(cases)) - 1
+        )
         ax.set_xlim(0, summary.grid.end)
         ax.set_title(_case_title(i, cs))
         _steps_axis(ax)
@@ -427,17 +570,30 @@ def _eval_fig(summary: Summary) -> Made:
             ax.set_ylabel("deliveries / episode (all robots)")
         if i == 0:
             ax.legend(loc="upper left", fontsize=8.5)
-    _suptitle(fig, "Greedy evaluation (eval.csv, epsilon 0): deliveries per episode at each "
-                   f"evaluation point\nmin-max over seeds and mean; dotted: training-time mean "
-                   f"({_smooth_short(summary)})")
-    return fig, "fig_eval", (
-        "Greedy evaluation per case: deliveries per episode (all robots) of the epsilon-0 policy "
-        "at each evaluation point (eval.csv; min-max over seeds where every seed was evaluated, "
-        f"and mean), beside the training-time mean (dotted, {summary.smoothing_text}); {note}.")
+    _suptitle(
+        fig,
+        "Greedy evaluation (eval.csv, epsilon 0): deliveries per episode at each "
+        f"evaluation point\nmin-max over seeds and mean; dotted: training-time mean "
+        f"({_smooth_short(summary)})",
+    )
+    return (
+        fig,
+        "fig_eval",
+        (
+            "Greedy evaluation per case: deliveries per episode (all robots) of the epsilon-0 "
+            "policy at each evaluation point (eval.csv; min-max over seeds where every seed was "
+            f"evaluated, and mean), beside the training-time mean (dotted, "
+            f"{summary.smoothing_text}); {note}."
+        ),
+    )
 
 
-def render_all(summary: Summary, out_dir: str | Path, formats: Iterable[str] = ("png", "pdf"),
-               progress: Callable[[str], None] | None = None) -> list[FigureInfo]:
+def render_all(
+    summary: Summary,
+    out_dir: str | Path,
+    formats: Iterable[str] = ("png", "pdf"),
+    progress: Callable[[str], None] | None = None,
+) -> list[FigureInfo]:
     """Write every figure into ``out_dir`` (created); return them in report order."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

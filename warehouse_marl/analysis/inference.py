@@ -82,24 +82,38 @@ def iqm(x: np.ndarray, axis: int = -1) -> np.ndarray:
     return sps.trim_mean(x, 0.25, axis=axis)
 
 
-def probability_of_improvement(base: np.ndarray, other: np.ndarray, axis: int = -1
-                               ) -> np.ndarray:
+def probability_of_improvement(base: np.ndarray, other: np.ndarray, axis: int = -1) -> np.ndarray:
     """P(other > base) + P(other == base) / 2 over all pairs of seeds (Mann-Whitney U / nm)."""
     u = sps.mannwhitneyu(other, base, axis=axis, method="asymptotic").statistic
     return u / (base.shape[axis] * other.shape[axis])
 
 
-def _bootstrap(data: tuple[np.ndarray, ...], stat: Stat, n_boot: int, level: float, seed: int,
-               axis: int) -> tuple[float, float, float]:
-    res = sps.bootstrap(data, stat, n_resamples=n_boot, confidence_level=level,
-                        method="percentile", vectorized=True, axis=axis,
-                        rng=np.random.default_rng(seed))
+def _bootstrap(
+    data: tuple[np.ndarray, ...], stat: Stat, n_boot: int, level: float, seed: int, axis: int
+) -> tuple[float, float, float]:
+    res = sps.bootstrap(
+        data,
+        stat,
+        n_resamples=n_boot,
+        confidence_level=level,
+        method="percentile",
+        vectorized=True,
+        axis=axis,
+        rng=np.random.default_rng(seed),
+    )
     ci = res.confidence_interval
     return float(ci.low), float(ci.high), float(res.standard_error)
 
 
-def estimate(values: np.ndarray, stat: Stat = mean, *, n_boot: int = 2000, level: float = 0.95,
-             seed: int = 0, axis: int = 0) -> Estimate:
+def estimate(
+    values: np.ndarray,
+    stat: Stat = mean,
+    *,
+    n_boot: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+    axis: int = 0,
+) -> Estimate:
     """``stat`` of one case's seeds with its interval; ``values`` has seeds along ``axis``.
 
     With one seed, or all values equal, the interval is the point itself (the data cannot say
@@ -123,9 +137,17 @@ def _diff_stat(stat: Stat) -> Stat:
     return diff
 
 
-def diff_estimate(base: np.ndarray, other: np.ndarray, stat: Stat = mean, *, paired_stat:
-                  Stat | None = None, n_boot: int = 2000, level: float = 0.95, seed: int = 0,
-                  axis: int = 0) -> Estimate:
+def diff_estimate(
+    base: np.ndarray,
+    other: np.ndarray,
+    stat: Stat = mean,
+    *,
+    paired_stat: Stat | None = None,
+    n_boot: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+    axis: int = 0,
+) -> Estimate:
     """``stat(other) - stat(base)`` (or ``paired_stat(base, other)``), each case resampled alone.
 
     The two cases are independent runs, so the bootstrap is stratified by case: every resample
@@ -158,8 +180,9 @@ def min_detectable(est: Estimate, level: float = 0.95, power: float = POWER) -> 
     return _z_sum(level, power) * est.se
 
 
-def seeds_needed(est: Estimate, target: float | None = None, level: float = 0.95,
-                 power: float = POWER) -> float:
+def seeds_needed(
+    est: Estimate, target: float | None = None, level: float = 0.95, power: float = POWER
+) -> float:
     """Seeds per case at which ``target`` (default: the observed difference) becomes detectable.
 
     ``inf`` when the target is 0 (no number of seeds detects no difference); NaN when the spread

@@ -96,7 +96,7 @@ class Run:
 
     @property
     def planned_episodes(self) -> float:
-        """``train.total_steps / env.max_steps`` (episodes seen so far when the config lacks them)."""
+        """``train.total_steps / env.max_steps`` (else the episodes seen so far)."""
         total, length = self.total_steps, self._int_key("env.max_steps")
         if total and length:
             return total / length
@@ -117,8 +117,9 @@ class Run:
     def summed(self) -> pd.DataFrame:
         """Per-episode totals over agents (the paper's 'sum of the rewards of Agent 1 and 2')."""
         if not len(self.episodes):
-            return pd.DataFrame(columns=["episode", "step", "task_return", "shaped_return",
-                                         "deliveries"])
+            return pd.DataFrame(
+                columns=["episode", "step", "task_return", "shaped_return", "deliveries"]
+            )
         g = self.episodes.groupby("episode", sort=False)
         out = g.agg(
             step=("step", "max"),
@@ -173,8 +174,9 @@ def _bad_values(df: pd.DataFrame, required: tuple[str, ...]) -> dict[int, str]:
         num = pd.to_numeric(raw, errors="coerce")
         for i in np.flatnonzero(num.isna().to_numpy() | ~np.isfinite(num.to_numpy(float))):
             text = raw.iloc[i]
-            bad.setdefault(int(i), f"{c} is empty" if text == "" else
-                           f"{c} {text!r} is not a number")
+            bad.setdefault(
+                int(i), f"{c} is empty" if text == "" else f"{c} {text!r} is not a number"
+            )
         if c in INTEGER_COLUMNS:
             v = num.to_numpy(float)
             for i in np.flatnonzero(np.isfinite(v) & (v != np.round(v))):
@@ -183,8 +185,9 @@ def _bad_values(df: pd.DataFrame, required: tuple[str, ...]) -> dict[int, str]:
     return bad
 
 
-def _read_csv(path: Path, required: tuple[str, ...], running: bool, warnings: list[str]
-              ) -> pd.DataFrame:
+def _read_csv(
+    path: Path, required: tuple[str, ...], running: bool, warnings: list[str]
+) -> pd.DataFrame:
     """Read a result CSV, checking every row (see the module docstring)."""
     try:
         text = path.read_bytes().decode("utf-8")
@@ -221,8 +224,10 @@ def _read_csv(path: Path, required: tuple[str, ...], running: bool, warnings: li
     if bad:
         last = len(lines)
         if running and list(bad) == [last]:
-            warnings.append(f"{path} line {last}: {bad[last]}; skipped (the run is not done: "
-                            "a row being written)")
+            warnings.append(
+                f"{path} line {last}: {bad[last]}; skipped (the run is not done: "
+                "a row being written)"
+            )
         else:
             no = min(bad)
             more = f" (and {len(bad) - 1} more bad line(s))" if len(bad) > 1 else ""
@@ -266,8 +271,10 @@ def _read_run(path: Path, root: Path, warnings: list[str]) -> Run:
     if dup.any():
         # A resumed run rewrites rows after its checkpoint identically, never twice: a repeat
         # means files were concatenated or copied; the later row wins, and the user is told.
-        warnings.append(f"{path / 'episodes.csv'}: {int(dup.sum())} repeated (episode, agent) "
-                        "row(s); the later one kept")
+        warnings.append(
+            f"{path / 'episodes.csv'}: {int(dup.sum())} repeated (episode, agent) "
+            "row(s); the later one kept"
+        )
         episodes = episodes[~dup]
     episodes = episodes.sort_values(["step", "episode", "agent"], kind="stable")
     episodes = episodes.reset_index(drop=True)
@@ -275,8 +282,16 @@ def _read_run(path: Path, root: Path, warnings: list[str]) -> Run:
     if (path / "eval.csv").is_file():
         ev = _read_csv(path / "eval.csv", EVAL_COLUMNS, running, warnings)
     name = str(path.relative_to(root)) if path != root else path.name
-    return Run(path=path, name=name, seed=seed, status=status, config=cfg, episodes=episodes,
-               eval=ev, summary=summary)
+    return Run(
+        path=path,
+        name=name,
+        seed=seed,
+        status=status,
+        config=cfg,
+        episodes=episodes,
+        eval=ev,
+        summary=summary,
+    )
 
 
 def _find_run_dirs(root: Path) -> list[Path]:
@@ -334,5 +349,6 @@ def load_sweep(path: str | os.PathLike[str]) -> Sweep:
         raise AnalysisError(f"{root}: {len(dirs)} run(s) found but none has written an episode yet")
     baseline = _read_json_mapping(root / "baseline.json", "deliveries_per_episode")
     record = _read_json_mapping(root / RECORD_FILE)
-    return Sweep(path=root, runs=runs, baseline=baseline, record=record, warnings=warnings,
-                 empty=empty)
+    return Sweep(
+        path=root, runs=runs, baseline=baseline, record=record, warnings=warnings, empty=empty
+    )

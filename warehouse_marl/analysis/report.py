@@ -26,8 +26,10 @@ from warehouse_marl.analysis.summary import Params, Summary, summarise
 
 __all__ = ["Analysis", "analyse", "write_report"]
 
-PAPER = ('"MARL-Based Dual Reward Model on Segmented Actions for Multiple Mobile Robots in '
-         'Automated Warehouse Environment" (Appl. Sci. 2022), section 4.5')
+PAPER = (
+    '"MARL-Based Dual Reward Model on Segmented Actions for Multiple Mobile Robots in '
+    'Automated Warehouse Environment" (Appl. Sci. 2022), section 4.5'
+)
 
 
 @dataclass
@@ -41,10 +43,14 @@ class Analysis:
     versus: list[Summary] = field(default_factory=list)
 
 
-def analyse(sweep_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str] | None = None,
-            params: Params | None = None, formats: Iterable[str] = ("png", "pdf"),
-            progress: Callable[[str], None] | None = None,
-            versus: Sequence[str | os.PathLike[str]] = ()) -> Analysis:
+def analyse(
+    sweep_dir: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str] | None = None,
+    params: Params | None = None,
+    formats: Iterable[str] = ("png", "pdf"),
+    progress: Callable[[str], None] | None = None,
+    versus: Sequence[str | os.PathLike[str]] = (),
+) -> Analysis:
     """Load, summarise, write summary files into ``out_dir`` and figures into its figures/.
 
     ``out_dir`` defaults to the sweep directory itself. Every sweep (``versus`` included) is
@@ -53,8 +59,10 @@ def analyse(sweep_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str] |
     say = progress or (lambda _msg: None)
     sweep = load_sweep(sweep_dir)
     summary = summarise(sweep, params)
-    say(f"read {len(sweep.runs)} run(s) in {len(summary.cases)} case(s) from {sweep.path} "
-        f"({len(sweep.incomplete) + len(sweep.empty)} incomplete)")
+    say(
+        f"read {len(sweep.runs)} run(s) in {len(summary.cases)} case(s) from {sweep.path} "
+        f"({len(sweep.incomplete) + len(sweep.empty)} incomplete)"
+    )
     for w in sweep.warnings + summary.grouping.warnings:
         say(f"  note: {w}")
     others = []
@@ -82,8 +90,9 @@ def _rel(path: Path, start: Path) -> str:
     return Path(os.path.relpath(path, start)).as_posix()
 
 
-def _record_lines(record: dict[str, Any] | None, hardware: str | None,
-                  wall_time_s: float | None) -> list[str]:
+def _record_lines(
+    record: dict[str, Any] | None, hardware: str | None, wall_time_s: float | None
+) -> list[str]:
     """Command, hardware and wall time from sweep.json (arguments override, e.g. by hand)."""
     rec = record or {}
     inv = [i for i in rec.get("invocations", []) if isinstance(i, dict)]
@@ -106,29 +115,44 @@ def _record_lines(record: dict[str, Any] | None, hardware: str | None,
     return out
 
 
-def _setup_lines(s: Summary, hardware: str | None, wall_time_s: float | None,
-                 extra: dict[str, Any]) -> list[str]:
+def _setup_lines(
+    s: Summary, hardware: str | None, wall_time_s: float | None, extra: dict[str, Any]
+) -> list[str]:
     sw = s.sweep
-    envs = sorted({str(r.config.get("env", {}).get("name", "?")) if isinstance(
-        r.config.get("env"), dict) else "?" for r in sw.runs})
+    envs = sorted(
+        {
+            str(r.config.get("env", {}).get("name", "?"))
+            if isinstance(r.config.get("env"), dict)
+            else "?"
+            for r in sw.runs
+        }
+    )
     totals = sorted({r.total_steps for r in sw.runs if r.total_steps})
-    walls = [float(r.summary["wall_s"]) for r in sw.runs
-             if isinstance(r.summary.get("wall_s"), int | float)]
+    walls = [
+        float(r.summary["wall_s"])
+        for r in sw.runs
+        if isinstance(r.summary.get("wall_s"), int | float)
+    ]
     out = [
         f"- Sweep: `{sw.path.name}`: {len(sw.runs)} run(s) in {len(s.cases)} case(s): "
-        + "; ".join(f"{cs.label} x {cs.n}" for cs in s.cases.values()) + ".",
+        + "; ".join(f"{cs.label} x {cs.n}" for cs in s.cases.values())
+        + ".",
         f"- {tables.grouping_lines(s)[0]}",
         f"- Environment(s): {', '.join(envs)}; planned steps per run: "
         f"{', '.join(f'{t:,}' for t in totals) or 'not in config'}.",
     ]
     out += _record_lines(sw.record, hardware, wall_time_s)
     if walls:
-        out.append(f"- Runs' own wall time (`summary.json` wall_s): total {_duration(sum(walls))}"
-                   f", longest run {_duration(max(walls))} (packed runs overlap in time).")
+        out.append(
+            f"- Runs' own wall time (`summary.json` wall_s): total {_duration(sum(walls))}"
+            f", longest run {_duration(max(walls))} (packed runs overlap in time)."
+        )
     if s.baseline_deliveries is not None:
         b = sw.baseline or {}
-        out.append(f"- Scripted {b.get('policy', 'planner')} planner baseline (`baseline.json`): "
-                   f"{s.baseline_deliveries:.4g} deliveries / episode.")
+        out.append(
+            f"- Scripted {b.get('policy', 'planner')} planner baseline (`baseline.json`): "
+            f"{s.baseline_deliveries:.4g} deliveries / episode."
+        )
     for k, v in extra.items():
         out.append(f"- {k}: {v}")
     return out + [""]
@@ -148,7 +172,7 @@ def _claim_lines(s: Summary, verdicts: list[Claim]) -> list[str]:
         "*contradicted* when it lies wholly on the other side (or a count contradicts it), and "
         "*can't tell* when it includes no difference (0 inside the interval or at an end), a "
         f"case has fewer than {s.params.min_seeds} seeds, or nothing reached the onset "
-        "threshold. \"Similar results\" is supported when the interval lies inside +-"
+        'threshold. "Similar results" is supported when the interval lies inside +-'
         f"{s.params.similar_tol:.0%} of the two cases' mean, contradicted when it lies wholly "
         "outside. A claim judged on two intervals is supported when both are, contradicted "
         "when either is.",
@@ -158,7 +182,7 @@ def _claim_lines(s: Summary, verdicts: list[Claim]) -> list[str]:
         f"Detectable difference: the smallest true difference a {lvl} two-sided test would find "
         f"with 80% power at these seed counts, from the bootstrap standard error; seeds needed: "
         "per case, for the observed difference to be that large relative to its spread (for "
-        "\"similar\": for the interval to fit inside the tolerance). Planning figures, not "
+        '"similar": for the interval to fit inside the tolerance). Planning figures, not '
         "guarantees.",
         "",
         "| claim | test | difference [CI] | seeds | detectable difference | seeds needed | "
@@ -167,9 +191,11 @@ def _claim_lines(s: Summary, verdicts: list[Claim]) -> list[str]:
     ]
     for c in verdicts:
         for t in c.tests:
-            out.append(f"| {c.text} | {t.what} | {t.cell()} | "
-                       f"{' and '.join(map(str, t.est.n)) or '-'} | {t.fmt(t.min_detectable)} | "
-                       f"{tables.fmt_count(t.seeds_needed)} | {VERDICT[t.verdict]} |")
+            out.append(
+                f"| {c.text} | {t.what} | {t.cell()} | "
+                f"{' and '.join(map(str, t.est.n)) or '-'} | {t.fmt(t.min_detectable)} | "
+                f"{tables.fmt_count(t.seeds_needed)} | {VERDICT[t.verdict]} |"
+            )
     return out + [""]
 
 
@@ -193,26 +219,31 @@ def versus_lines(s: Summary, others: list[Summary]) -> list[str]:
                 text[c.key] = c.text
     by_key = [{c.key: c for c in cl} for cl in sets]
     names = [_regime(x) for x in [s, *others]]
-    out = ["### Side by side with " + ", ".join(f"`{o.sweep.path.name}`" for o in others), "",
-           "The same claims judged by the same rule on each sweep (same analysis settings); a "
-           "cell gives the verdict and the deciding numbers.", "",
-           "| claim | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    out = [
+        "### Side by side with " + ", ".join(f"`{o.sweep.path.name}`" for o in others),
+        "",
+        "The same claims judged by the same rule on each sweep (same analysis settings); a "
+        "cell gives the verdict and the deciding numbers.",
+        "",
+        "| claim | " + " | ".join(names) + " |",
+        "|---|" + "---|" * len(names),
+    ]
     for k in keys:
         cells = []
         for m in by_key:
             c = m.get(k)
-            cells.append(f"**{c.verdict_text}**: {c.short}" if c else "not checked (no such "
-                         "cases)")
+            cells.append(f"**{c.verdict_text}**: {c.short}" if c else "not checked (no such cases)")
         out.append(f"| {text[k]} | " + " | ".join(cells) + " |")
     return out + [""]
 
 
 def _figure_lines(figures: list[FigureInfo], base: Path) -> list[str]:
     out: list[str] = []
-    sections = (("task", "Task return (what the sparse reward pays; comparable across reward "
-                         "models)"),
-                ("shaped", "Shaped return (what the agents trained on)"),
-                (None, "Deliveries and greedy evaluation"))
+    sections = (
+        ("task", "Task return (what the sparse reward pays; comparable across reward models)"),
+        ("shaped", "Shaped return (what the agents trained on)"),
+        (None, "Deliveries and greedy evaluation"),
+    )
     for kind, title in sections:
         figs = [f for f in figures if f.kind == kind]
         if not figs:
@@ -225,12 +256,19 @@ def _figure_lines(figures: list[FigureInfo], base: Path) -> list[str]:
     return out
 
 
-def write_report(sweep_dir: str | os.PathLike[str], out_md: str | os.PathLike[str], *,
-                 hardware: str | None = None, wall_time_s: float | None = None,
-                 extra: dict[str, Any] | None = None, params: Params | None = None,
-                 analysis: Analysis | None = None, formats: Iterable[str] = ("png", "pdf"),
-                 versus: Sequence[str | os.PathLike[str]] = (),
-                 progress: Callable[[str], None] | None = None) -> Path:
+def write_report(
+    sweep_dir: str | os.PathLike[str],
+    out_md: str | os.PathLike[str],
+    *,
+    hardware: str | None = None,
+    wall_time_s: float | None = None,
+    extra: dict[str, Any] | None = None,
+    params: Params | None = None,
+    analysis: Analysis | None = None,
+    formats: Iterable[str] = ("png", "pdf"),
+    versus: Sequence[str | os.PathLike[str]] = (),
+    progress: Callable[[str], None] | None = None,
+) -> Path:
     """Write ``out_md``: setup, claims in plain words, tables, figures, method notes.
 
     Unless ``analysis`` (from ``analyse``) is passed, the analysis is run first with its outputs
@@ -239,35 +277,57 @@ def write_report(sweep_dir: str | os.PathLike[str], out_md: str | os.PathLike[st
     """
     out_md = Path(out_md)
     if analysis is None:
-        analysis = analyse(sweep_dir, out_md.parent, params=params, formats=formats,
-                           progress=progress, versus=versus)
+        analysis = analyse(
+            sweep_dir,
+            out_md.parent,
+            params=params,
+            formats=formats,
+            progress=progress,
+            versus=versus,
+        )
     s = analysis.summary
-    lines = [f"# Reproduction report: `{s.sweep.path.name}`", "",
-             f"Reproduces the experiment of {PAPER}: IQL with DQN and Double DQN, with the sparse "
-             "reward (the paper's 'algorithm itself') and with the Dual Segmented Reward Model, "
-             "several seeds per case.", "", "## Setup", ""]
+    lines = [
+        f"# Reproduction report: `{s.sweep.path.name}`",
+        "",
+        f"Reproduces the experiment of {PAPER}: IQL with DQN and Double DQN, with the sparse "
+        "reward (the paper's 'algorithm itself') and with the Dual Segmented Reward Model, "
+        "several seeds per case.",
+        "",
+        "## Setup",
+        "",
+    ]
     lines += _setup_lines(s, hardware, wall_time_s, extra or {})
     lines += _claim_lines(s, claims(s))
     lines += versus_lines(s, analysis.versus)
     lines += ["## Summary", ""]
     lines += tables.baseline_lines(s) + tables.case_tables(s) + tables.comparison_table(s)
     lines += tables.incomplete_lines(s)
-    lines += ["## Figures", "",
-              "Figures 12-15: per-agent curves per seed; 16: min-max band and mean over seeds; "
-              "17: case means; 18: the first "
-              f"{s.params.zoom_frac:.0%} of training (does any reward arrive early?); 19: DQN "
-              "sparse vs dual per seed, zoomed to the onsets; 20: DDQN sparse vs dual per seed "
-              "over the whole run (the pattern of increase after the onset); then training "
-              "deliveries against the scripted planner, and greedy evaluation. Every curve is a "
-              f"{s.smoothing_text}.", ""]
+    lines += [
+        "## Figures",
+        "",
+        "Figures 12-15: per-agent curves per seed; 16: min-max band and mean over seeds; "
+        "17: case means; 18: the first "
+        f"{s.params.zoom_frac:.0%} of training (does any reward arrive early?); 19: DQN "
+        "sparse vs dual per seed, zoomed to the onsets; 20: DDQN sparse vs dual per seed "
+        "over the whole run (the pattern of increase after the onset); then training "
+        "deliveries against the scripted planner, and greedy evaluation. Every curve is a "
+        f"{s.smoothing_text}.",
+        "",
+    ]
     lines += _figure_lines(analysis.figures, out_md.parent)
-    lines += ["## Method", "", s.describe(), "",
-              "Task return is what the sparse (mixed, w = 0.6) delivery reward pays, logged for "
-              "every run whatever it trained on, so it is the one comparable across reward "
-              "models; shaped return is what the agents learned from (equal to the task return "
-              "for the sparse reward). The paper's warehouse layout (its Figure 10) and segment "
-              "reward values (its Figure 11) are not in its text: ours are reconstructions, so "
-              "the absolute steps and returns are not the paper's.", ""]
+    lines += [
+        "## Method",
+        "",
+        s.describe(),
+        "",
+        "Task return is what the sparse (mixed, w = 0.6) delivery reward pays, logged for "
+        "every run whatever it trained on, so it is the one comparable across reward "
+        "models; shaped return is what the agents learned from (equal to the task return "
+        "for the sparse reward). The paper's warehouse layout (its Figure 10) and segment "
+        "reward values (its Figure 11) are not in its text: ours are reconstructions, so "
+        "the absolute steps and returns are not the paper's.",
+        "",
+    ]
     write_text(out_md, "\n".join(lines))
     if progress:
         progress(f"  wrote {out_md}")

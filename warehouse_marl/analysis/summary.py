@@ -198,9 +198,12 @@ class Summary:
     @property
     def smoothing_text(self) -> str:
         """The window and how it was chosen, for every caption and the method paragraph."""
-        how = ("set with --smooth" if self.params.smooth is not None else
-               f"auto: {stats.AUTO_WINDOW_FRAC:.1%} of the {self.planned_episodes:,.0f} planned "
-               f"episodes per run, at most {stats.AUTO_WINDOW_MAX}")
+        how = (
+            "set with --smooth"
+            if self.params.smooth is not None
+            else f"auto: {stats.AUTO_WINDOW_FRAC:.1%} of the {self.planned_episodes:,.0f} planned "
+            f"episodes per run, at most {stats.AUTO_WINDOW_MAX}"
+        )
         unit = "episode" if self.window == 1 else "episodes"
         return f"trailing mean over {self.window} {unit} ({how}; full windows only)"
 
@@ -261,26 +264,33 @@ def _final_mask(steps: np.ndarray, last: int, frac: float) -> np.ndarray:
     return mask
 
 
-def _run_stats(run: Run, grid: stats.Grid, params: Params, threshold: float, window: int
-               ) -> RunStats:
+def _run_stats(
+    run: Run, grid: stats.Grid, params: Params, threshold: float, window: int
+) -> RunStats:
     summed = run.summed()
     for col in ("task_return", "shaped_return", "deliveries"):
-        summed[f"{col}_smooth"] = stats.rolling_mean(summed[col].to_numpy(), window,
-                                                     min_periods=window)
+        summed[f"{col}_smooth"] = stats.rolling_mean(
+            summed[col].to_numpy(), window, min_periods=window
+        )
     steps = summed["step"].to_numpy()
     onset = stats.onset_step(steps, summed["task_return_smooth"].to_numpy(), threshold)
     binned = {
         kind: stats.bin_to_grid(steps, summed[f"{col}_smooth"].to_numpy(), grid)
-        for kind, col in (("task", "task_return"), ("shaped", "shaped_return"),
-                          ("deliveries", "deliveries"))
+        for kind, col in (
+            ("task", "task_return"),
+            ("shaped", "shaped_return"),
+            ("deliveries", "deliveries"),
+        )
     }
     per_agent = {}
     for agent, df in run.episodes.groupby("agent", sort=True):
-        per_agent[int(agent)] = pd.DataFrame({
-            "step": df["step"].to_numpy(),
-            "task_smooth": stats.rolling_mean(df["task_return"].to_numpy(), window, window),
-            "shaped_smooth": stats.rolling_mean(df["shaped_return"].to_numpy(), window, window),
-        })
+        per_agent[int(agent)] = pd.DataFrame(
+            {
+                "step": df["step"].to_numpy(),
+                "task_smooth": stats.rolling_mean(df["task_return"].to_numpy(), window, window),
+                "shaped_smooth": stats.rolling_mean(df["shaped_return"].to_numpy(), window, window),
+            }
+        )
     last = run.last_step
     tail = summed[_final_mask(steps, last, params.final_frac)]
     planned = run.total_steps or last
@@ -292,14 +302,22 @@ def _run_stats(run: Run, grid: stats.Grid, params: Params, threshold: float, win
     greedy = float("nan")
     if len(evals):
         es = evals["step"].to_numpy()
-        greedy = float(evals["deliveries"][_final_mask(es, max(last, int(es.max())),
-                                                       params.final_frac)].mean())
+        greedy = float(
+            evals["deliveries"][_final_mask(es, max(last, int(es.max())), params.final_frac)].mean()
+        )
     return RunStats(
-        run=run, summed=summed, per_agent=per_agent, binned=binned, evals=evals, onset=onset,
+        run=run,
+        summed=summed,
+        per_agent=per_agent,
+        binned=binned,
+        evals=evals,
+        onset=onset,
         final_task=float(tail["task_return"].mean()),
         final_deliveries=float(tail["deliveries"].mean()),
-        auc_task=stats.auc(grid.centres, binned["task"]), drawdown=drawdown,
-        early_shaped=float(head["shaped_return"].mean()), greedy_deliveries=greedy,
+        auc_task=stats.auc(grid.centres, binned["task"]),
+        drawdown=drawdown,
+        early_shaped=float(head["shaped_return"].mean()),
+        greedy_deliveries=greedy,
     )
 
 
@@ -341,7 +359,11 @@ def _case_stats(case: Case, runs: list[RunStats], params: Params) -> CaseStats:
     final = _finite([r.final_task for r in runs])
     eval_steps, eval_band = _eval_band(runs)
     return CaseStats(
-        case=case, runs=runs, matrix=matrix, bands=bands, eval_steps=eval_steps,
+        case=case,
+        runs=runs,
+        matrix=matrix,
+        bands=bands,
+        eval_steps=eval_steps,
         eval_band=eval_band,
         final_task=inf.estimate(final, **kw),
         final_task_iqm=inf.estimate(final, inf.iqm, **kw),
@@ -383,17 +405,20 @@ def _compare(base: CaseStats, other: CaseStats, params: Params) -> Comparison:
         if name == "final_task_iqm":
             metrics[name] = inf.diff_estimate(a, b, inf.iqm, **kw)
         elif name == "p_improvement":
-            metrics[name] = inf.diff_estimate(a, b, paired_stat=inf.probability_of_improvement,
-                                              **kw)
+            metrics[name] = inf.diff_estimate(
+                a, b, paired_stat=inf.probability_of_improvement, **kw
+            )
         else:
             metrics[name] = inf.diff_estimate(a, b, **kw)
     # Band widths are compared over the bins where both cases have every seed, so that a case
     # whose runs are still going is not compared on a different stretch of training.
     ma, mb = base.matrix["task"], other.matrix["task"]
     both = ~np.isnan(ma).any(axis=0) & ~np.isnan(mb).any(axis=0)
-    metrics["band_width"] = (inf.diff_estimate(ma[:, both], mb[:, both],
-                                               paired_stat=_band_width_diff, **kw)
-                             if both.any() else NAN)
+    metrics["band_width"] = (
+        inf.diff_estimate(ma[:, both], mb[:, both], paired_stat=_band_width_diff, **kw)
+        if both.any()
+        else NAN
+    )
     return Comparison(base=base, other=other, metrics={m: metrics[m] for m in METRICS})
 
 
@@ -401,8 +426,11 @@ def _deliveries_match_task(runs: list[Run]) -> bool:
     """Each episode's agent-summed task return equals its deliveries x max_reward (mixed rule)."""
     for r in runs:
         s = r.summed()
-        if not np.allclose(s["task_return"].to_numpy(float),
-                           s["deliveries"].to_numpy(float) * _max_reward(r), atol=1e-4):
+        if not np.allclose(
+            s["task_return"].to_numpy(float),
+            s["deliveries"].to_numpy(float) * _max_reward(r),
+            atol=1e-4,
+        ):
             return False
     return True
 
@@ -450,8 +478,15 @@ def summarise(sweep: Sweep, params: Params | None = None) -> Summary:
     for case, runs in grouping.cases.items():
         rs = [_run_stats(r, grid, params, threshold, window) for r in runs]
         cases[case] = _case_stats(case, rs, params)
-    return Summary(sweep=sweep, params=params, grouping=grouping, threshold=threshold,
-                   window=window, planned_episodes=planned, grid=grid, cases=cases,
-                   comparisons=_comparisons(cases, params),
-                   deliveries_match_task=_deliveries_match_task(sweep.runs))
-
+    return Summary(
+        sweep=sweep,
+        params=params,
+        grouping=grouping,
+        threshold=threshold,
+        window=window,
+        planned_episodes=planned,
+        grid=grid,
+        cases=cases,
+        comparisons=_comparisons(cases, params),
+        deliveries_match_task=_deliveries_match_task(sweep.runs),
+    )

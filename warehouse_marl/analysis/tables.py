@@ -71,8 +71,7 @@ def _num(x: float, digits: int) -> str:
     return f"{0.0 if x == 0 else x:.{digits}g}"  # never '-0'
 
 
-def fmt_ci(ci: Estimate | tuple[float, float, float], step: bool = False, digits: int = 3
-           ) -> str:
+def fmt_ci(ci: Estimate | tuple[float, float, float], step: bool = False, digits: int = 3) -> str:
     """'0.336 [0.179, 0.523]', '263k [-53k, 592k]' (steps); the point alone when lo == hi."""
     p, lo, hi = ci
     if math.isnan(p):
@@ -125,14 +124,19 @@ def cases_frame(s: Summary) -> pd.DataFrame:
     rows = []
     for cs in s.cases.values():
         incomplete = [f"{r.run.name} ({r.run.status})" for r in cs.runs if not r.run.complete]
-        row: dict[str, Any] = {"case": cs.case.key, **_group_cols(s, cs.case.values),
-                               "n_runs": cs.n, "n_complete": cs.n_complete,
-                               "incomplete_runs": "; ".join(incomplete),
-                               "onsets": "; ".join(
-                                   f"{r.run.seed_label}: {r.onset if r.onset is not None else 'none'}"
-                                   for r in cs.runs),
-                               "onset_median": cs.onset_median, "n_failures": cs.n_failures,
-                               "n_pending": cs.n_pending}
+        row: dict[str, Any] = {
+            "case": cs.case.key,
+            **_group_cols(s, cs.case.values),
+            "n_runs": cs.n,
+            "n_complete": cs.n_complete,
+            "incomplete_runs": "; ".join(incomplete),
+            "onsets": "; ".join(
+                f"{r.run.seed_label}: {'none' if r.onset is None else r.onset}" for r in cs.runs
+            ),
+            "onset_median": cs.onset_median,
+            "n_failures": cs.n_failures,
+            "n_pending": cs.n_pending,
+        }
         row.update(_est_cols("final_task", cs.final_task))
         row.update(_est_cols("final_task_iqm", cs.final_task_iqm))
         if not s.deliveries_match_task:
@@ -153,21 +157,40 @@ def cases_frame(s: Summary) -> pd.DataFrame:
 
 
 def comparisons_frame(s: Summary) -> pd.DataFrame:
-    cols = ["base", "other", "metric", "diff", "lo", "hi", "se", "min_detectable",
-            "seeds_needed", "n_base", "n_other"]
+    cols = [
+        "base",
+        "other",
+        "metric",
+        "diff",
+        "lo",
+        "hi",
+        "se",
+        "min_detectable",
+        "seeds_needed",
+        "n_base",
+        "n_other",
+    ]
     rows = []
     lvl = s.params.level
     for c in s.comparisons:
         for m in metrics_shown(s):
             e = c.metrics[m]
             diff = m != "p_improvement"
-            rows.append({
-                "base": c.base.case.key, "other": c.other.case.key, "metric": m,
-                "diff": e.point, "lo": e.lo, "hi": e.hi, "se": e.se,
-                "min_detectable": inf.min_detectable(e, lvl) if diff else float("nan"),
-                "seeds_needed": inf.seeds_needed(e, level=lvl) if diff else float("nan"),
-                "n_base": c.base.n, "n_other": c.other.n,
-            })
+            rows.append(
+                {
+                    "base": c.base.case.key,
+                    "other": c.other.case.key,
+                    "metric": m,
+                    "diff": e.point,
+                    "lo": e.lo,
+                    "hi": e.hi,
+                    "se": e.se,
+                    "min_detectable": inf.min_detectable(e, lvl) if diff else float("nan"),
+                    "seeds_needed": inf.seeds_needed(e, level=lvl) if diff else float("nan"),
+                    "n_base": c.base.n,
+                    "n_other": c.other.n,
+                }
+            )
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -177,54 +200,81 @@ def runs_frame(s: Summary) -> pd.DataFrame:
     for cs in s.cases.values():
         for r in cs.runs:
             row: dict[str, Any] = {
-                "run": r.run.name, "case": cs.case.key, **_group_cols(s, cs.case.values),
-                "seed": r.run.seed, "status": r.run.status, "last_step": r.run.last_step,
-                "total_steps": r.run.total_steps, "episodes": int(r.summed.shape[0]),
-                "onset": r.onset, "final_task": r.final_task,
+                "run": r.run.name,
+                "case": cs.case.key,
+                **_group_cols(s, cs.case.values),
+                "seed": r.run.seed,
+                "status": r.run.status,
+                "last_step": r.run.last_step,
+                "total_steps": r.run.total_steps,
+                "episodes": int(r.summed.shape[0]),
+                "onset": r.onset,
+                "final_task": r.final_task,
             }
             if not s.deliveries_match_task:
                 row["final_deliveries"] = r.final_deliveries
-            row.update({
-                "final_share_of_planner": r.final_deliveries / base if base else None,
-                "greedy_deliveries": r.greedy_deliveries,
-                "greedy_share_of_planner": r.greedy_deliveries / base if base else None,
-                "auc_task": r.auc_task, "drawdown": r.drawdown, "early_shaped": r.early_shaped,
-                "wall_s": r.run.summary.get("wall_s"),
-            })
+            row.update(
+                {
+                    "final_share_of_planner": r.final_deliveries / base if base else None,
+                    "greedy_deliveries": r.greedy_deliveries,
+                    "greedy_share_of_planner": r.greedy_deliveries / base if base else None,
+                    "auc_task": r.auc_task,
+                    "drawdown": r.drawdown,
+                    "early_shaped": r.early_shaped,
+                    "wall_s": r.run.summary.get("wall_s"),
+                }
+            )
             rows.append(row)
     for run in s.sweep.empty:
-        rows.append({"run": run.name, "seed": run.seed, "status": run.status, "last_step": 0,
-                     "episodes": 0})
+        rows.append(
+            {"run": run.name, "seed": run.seed, "status": run.status, "last_step": 0, "episodes": 0}
+        )
     return pd.DataFrame(rows)
 
 
 def _param_columns(s: Summary) -> dict[str, Any]:
     p = s.params
-    return {"threshold": s.threshold, "smooth_episodes": s.window,
-            "smooth_auto": p.smooth is None, "final_frac": p.final_frac,
-            "early_frac": p.early_frac, "bin_width": s.grid.width, "n_boot": p.n_boot,
-            "ci_level": p.level, "boot_seed": p.seed, "by": " ".join(p.by),
-            "ignore": " ".join(p.ignore)}
+    return {
+        "threshold": s.threshold,
+        "smooth_episodes": s.window,
+        "smooth_auto": p.smooth is None,
+        "final_frac": p.final_frac,
+        "early_frac": p.early_frac,
+        "bin_width": s.grid.width,
+        "n_boot": p.n_boot,
+        "ci_level": p.level,
+        "boot_seed": p.seed,
+        "by": " ".join(p.by),
+        "ignore": " ".join(p.ignore),
+    }
 
 
 def baseline_lines(s: Summary) -> list[str]:
     if s.baseline_deliveries is None:
         return ["No `baseline.json` in the sweep: no scripted-planner reference.", ""]
     b = s.sweep.baseline or {}
-    return [f"Scripted baseline (`baseline.json`, policy {b.get('policy', '?')}, layout "
-            f"{b.get('layout', '?')}): {s.baseline_deliveries:.3g} deliveries per episode (all "
-            f"agents) over {b.get('episodes', '?')} episodes of {b.get('episode_length', '?')} "
-            "steps; shares of the planner below are deliveries / this number.", ""]
+    return [
+        f"Scripted baseline (`baseline.json`, policy {b.get('policy', '?')}, layout "
+        f"{b.get('layout', '?')}): {s.baseline_deliveries:.3g} deliveries per episode (all "
+        f"agents) over {b.get('episodes', '?')} episodes of {b.get('episode_length', '?')} "
+        "steps; shares of the planner below are deliveries / this number.",
+        "",
+    ]
 
 
 def grouping_lines(s: Summary) -> list[str]:
     g = s.grouping
     between = ", ".join(f"`{k}`" for k in g.between) or "nothing (a single case)"
-    out = [f"Cases: grouped by {', '.join(f'`{k}`' for k in g.by)}; the cases differ in "
-           f"{between}; every other key of config.yaml is the same in all runs."]
+    out = [
+        f"Cases: grouped by {', '.join(f'`{k}`' for k in g.by)}; the cases differ in "
+        f"{between}; every other key of config.yaml is the same in all runs."
+    ]
     if g.ignored:
-        out.append("Pooled although they differ (`--ignore`): " + "; ".join(
-            f"`{k}` ({', '.join(v)})" for k, v in g.ignored.items()) + ".")
+        out.append(
+            "Pooled although they differ (`--ignore`): "
+            + "; ".join(f"`{k}` ({', '.join(v)})" for k, v in g.ignored.items())
+            + "."
+        )
     return [" ".join(out), ""]
 
 
@@ -233,28 +283,37 @@ def case_tables(s: Summary) -> list[str]:
     lvl = f"{s.params.level:.0%} CI"
     same = " (= deliveries / episode)" if s.deliveries_match_task else ""
     deliv_h = "" if s.deliveries_match_task else f" final deliveries / episode [{lvl}] |"
-    out = [f"Final performance (last {s.params.final_frac:.0%} of each run):", "",
-           f"| case | runs (complete) | final task return{same} [{lvl}] | IQM [{lvl}] |"
-           f"{deliv_h} training share of planner | greedy deliveries / episode [{lvl}] | "
-           "greedy share of planner |",
-           "|---|---|---|---|" + ("" if s.deliveries_match_task else "---|") + "---|---|---|"]
+    out = [
+        f"Final performance (last {s.params.final_frac:.0%} of each run):",
+        "",
+        f"| case | runs (complete) | final task return{same} [{lvl}] | IQM [{lvl}] |"
+        f"{deliv_h} training share of planner | greedy deliveries / episode [{lvl}] | "
+        "greedy share of planner |",
+        "|---|---|---|---|" + ("" if s.deliveries_match_task else "---|") + "---|---|---|",
+    ]
     for cs in s.cases.values():
         deliv = "" if s.deliveries_match_task else f" {fmt_ci(cs.final_deliveries)} |"
         out.append(
             f"| {cs.label} | {cs.n} ({cs.n_complete}) | {fmt_ci(cs.final_task)} | "
             f"{fmt_ci(cs.final_task_iqm)} |{deliv} {fmt_share(s, cs.final_deliveries)} | "
-            f"{fmt_ci(cs.greedy_deliveries)} | {fmt_share(s, cs.greedy_deliveries)} |")
-    out += ["", "Learning:", "",
-            f"| case | onset per seed | failures (pending) | task AUC [{lvl}] | "
-            f"band width, task [{lvl}] | drawdown after onset [{lvl}] | "
-            f"early shaped return [{lvl}] |",
-            "|---|---|---|---|---|---|---|"]
+            f"{fmt_ci(cs.greedy_deliveries)} | {fmt_share(s, cs.greedy_deliveries)} |"
+        )
+    out += [
+        "",
+        "Learning:",
+        "",
+        f"| case | onset per seed | failures (pending) | task AUC [{lvl}] | "
+        f"band width, task [{lvl}] | drawdown after onset [{lvl}] | "
+        f"early shaped return [{lvl}] |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for cs in s.cases.values():
         onsets = ", ".join(fmt_step(o) if o is not None else "none" for o in cs.onsets)
         out.append(
             f"| {cs.label} | {onsets} | {cs.n_failures} ({cs.n_pending}) | "
             f"{fmt_ci(cs.auc_task)} | {fmt_ci(cs.band_width['task'])} | "
-            f"{fmt_ci(cs.drawdown, digits=2)} | {fmt_ci(cs.early_shaped)} |")
+            f"{fmt_ci(cs.drawdown, digits=2)} | {fmt_ci(cs.early_shaped)} |"
+        )
     return out + [""]
 
 
@@ -268,11 +327,13 @@ def comparison_table(s: Summary) -> list[str]:
         return []
     lvl = f"{s.params.level:.0%} CI"
     shown = metrics_shown(s)
-    out = [f"Differences (second case minus first, {lvl}, stratified bootstrap; onset in "
-           "steps; P(second > first) is the probability of improvement, 0.5 = no difference):",
-           "",
-           "| comparison | " + " | ".join(METRIC_NAMES[m] for m in shown) + " |",
-           "|---|" + "---|" * len(shown)]
+    out = [
+        f"Differences (second case minus first, {lvl}, stratified bootstrap; onset in "
+        "steps; P(second > first) is the probability of improvement, 0.5 = no difference):",
+        "",
+        "| comparison | " + " | ".join(METRIC_NAMES[m] for m in shown) + " |",
+        "|---|" + "---|" * len(shown),
+    ]
     for c in s.comparisons:
         out.append(f"| {c.label} | " + " | ".join(comparison_cell(c, m) for m in shown) + " |")
     return out + [""]
@@ -287,8 +348,9 @@ def incomplete_lines(s: Summary) -> list[str]:
         for r in inc:
             total = r.run.total_steps
             of = f" of {total:,}" if total else ""
-            out.append(f"- `{r.run.name}`: status {r.run.status}, last step "
-                       f"{r.run.last_step:,}{of}")
+            out.append(
+                f"- `{r.run.name}`: status {r.run.status}, last step {r.run.last_step:,}{of}"
+            )
         for run in s.sweep.empty:
             out.append(f"- `{run.name}`: status {run.status}, no episode yet (left out)")
         out.append("")
@@ -314,13 +376,18 @@ def markdown(s: Summary) -> str:
     return "\n".join(out).rstrip("\n") + "\n"
 
 
-def write_summary(s: Summary, out_dir: str | os.PathLike[str],
-                  progress: Callable[[str], None] | None = None) -> list[Path]:
+def write_summary(
+    s: Summary, out_dir: str | os.PathLike[str], progress: Callable[[str], None] | None = None
+) -> list[Path]:
     """summary.csv (cases), comparisons.csv, runs.csv and summary.md into ``out_dir``."""
     out = Path(out_dir)
     paths = [out / "summary.csv", out / "comparisons.csv", out / "runs.csv", out / "summary.md"]
-    texts = [cases_frame(s).to_csv(index=False), comparisons_frame(s).to_csv(index=False),
-             runs_frame(s).to_csv(index=False), markdown(s)]
+    texts = [
+        cases_frame(s).to_csv(index=False),
+        comparisons_frame(s).to_csv(index=False),
+        runs_frame(s).to_csv(index=False),
+        markdown(s),
+    ]
     for p, t in zip(paths, texts, strict=True):
         write_text(p, t)
         if progress:
