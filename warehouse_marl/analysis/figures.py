@@ -190,10 +190,12 @@ def _suptitle(fig: Figure, text: str) -> None:
 
 
 def _save(fig: Figure, out_dir: Path, stem: str, formats: Iterable[str]) -> Path:
-    for fmt in formats:
+    for i, fmt in enumerate(formats):
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, dpi=PNG_DPI, metadata=METADATA.get(fmt))
         write_bytes(out_dir / f"{stem}.{fmt}", buf.getvalue())
+        if i == 0:  # laid out once: every format gets the same layout
+            fig.set_layout_engine("none")
     return out_dir / f"{stem}.png"
 
 
@@ -389,7 +391,7 @@ def _onset_fig(summary: Summary, pair: Comparison, kind: str) -> Made:
     num = {"DQN": 19, "DDQN": 20}[role] if numbered else None
     full = num == 20 or (num is None and role == "DDQN")
     xmax = float(summary.grid.end) if full else _onset_window(summary, cases)
-    fig = Figure(figsize=(WIDTH, 4.9), layout="constrained")
+    fig = Figure(figsize=(WIDTH, 5.9), layout="constrained")  # legends below the axes
     axes = fig.subplots(1, 2, sharey=True)
     col = f"{kind}_return_smooth"
     for i, (ax, cs) in enumerate(zip(axes, cases, strict=True)):
@@ -419,7 +421,7 @@ def _onset_fig(summary: Summary, pair: Comparison, kind: str) -> Made:
         _steps_axis(ax)
         if i == 0:
             ax.set_ylabel(f"agent-summed {KIND_YLABEL[kind]}")
-        ax.legend(loc="upper left", fontsize=8.5)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncols=2, fontsize=9)
     what = "over the whole run" if full else "zoomed to the onsets"
     prefix = f"Fig. {num}" if num else f"Onsets, {pair.base.label} vs {pair.other.label}"
     onset_def = (
