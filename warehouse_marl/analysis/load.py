@@ -71,14 +71,6 @@ class Run:
     summary: dict[str, Any] = field(default_factory=dict)
 
     @property
-    def algo(self) -> str:
-        return str(get_key(self.config, "algo.name"))
-
-    @property
-    def reward(self) -> str:
-        return str(get_key(self.config, "reward.name"))
-
-    @property
     def complete(self) -> bool:
         return self.status == "done"
 

@@ -212,7 +212,9 @@ class Summary:
         p = self.params
         return (
             f"Cases: runs grouped by {' '.join(p.by)} (from each run's config.yaml); runs that "
-            "differ in any other key are not pooled. "
+            "differ in any other key"
+            + (f" (except the ignored {' '.join(p.ignore)})" if p.ignore else "")
+            + " are not pooled. "
             f"Curves: agent-summed returns per episode, {self.smoothing_text}: a curve starts "
             "once its first window is full, so the drawn curve is the one the onset is read "
             f"from. Then averaged into {self.grid.width:,}-step bins of a grid shared by all "
