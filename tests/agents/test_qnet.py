@@ -115,11 +115,16 @@ def test_dueling_and_layer_norm_follow_their_formulas() -> None:
     # same hidden layer (drawn first from the same seed); V head then A head
     assert torch.equal(duel.p["w0"], plain.p["w0"])
     h = torch.baddbmm(duel.p["b0"], x, duel.p["w0"]).relu()
-    v = torch.baddbmm(duel.p["b1"], h, duel.p["w1"])
-    adv = torch.baddbmm(duel.p["b2"], h, duel.p["w2"])
+    v = h @ duel.p["w1"][..., :1] + duel.p["b1"][..., :1]
+    adv = h @ duel.p["w1"][..., 1:] + duel.p["b1"][..., 1:]
     q = duel(x)
     torch.testing.assert_close(q, v + adv - adv.mean(-1, keepdim=True))
     torch.testing.assert_close(q.mean(-1, keepdim=True), v)  # eq. 9: V is the mean of Q
+    # the V and A heads are drawn as nn.Linear(8, 1) then nn.Linear(8, A), after the hidden layer
+    torch.manual_seed(0)
+    hidden_v_a = [nn.Linear(D, 8), nn.Linear(8, 1), nn.Linear(8, A)]
+    assert torch.equal(duel.p["w1"][0, :, :1], hidden_v_a[1].weight.detach().t())
+    assert torch.equal(duel.p["w1"][0, :, 1:], hidden_v_a[2].weight.detach().t())
     ln = BatchedQNet(K, D, A, (8,), [0, 1], layer_norm=True)
     with torch.no_grad():
         ln.p["g0"][1] = 2.0

@@ -22,15 +22,32 @@ def _files(run_dir: Path) -> dict[str, str]:
     return {f: (run_dir / f).read_text() for f in ("episodes.csv", "eval.csv")}
 
 
-def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory):
-    target = cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=alone")
+# every learner option beyond the paper switched on (the pack-wide ones in all runs of the pack)
+OPTIONS = [
+    "algo.n_step=3",
+    "algo.dueling=true",
+    "algo.layer_norm=true",
+    "algo.share_params=true",
+    "algo.agent_id=true",
+    "algo.normalize_obs=true",
+    "algo.adam_eps=1e-5",
+    "algo.loss=huber",
+]
+
+
+@pytest.mark.parametrize("options", [[], OPTIONS], ids=["paper", "options"])
+def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory, options):
+    target = cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=alone", *options,
+                         *(["algo.action_gap=0.5"] if options else []))
     train_pack([_spec(target)])
     alone = _files(_spec(target).run_dir)
 
     pack = [
-        cfg_factory("algo=dqn", "reward=sparse", "seed=0", "name=pack"),
-        cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=pack"),
-        cfg_factory("algo=dqn", "reward=dual", "seed=3", "name=pack"),
+        cfg_factory("algo=dqn", "reward=sparse", "seed=0", "name=pack", *options),
+        cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=pack", *options,
+                    *(["algo.action_gap=0.5"] if options else [])),
+        cfg_factory("algo=dqn", "reward=dual", "seed=3", "name=pack", *options,
+                    *(["algo.gamma=0.95", "algo.lr=0.001"] if options else [])),
     ]
     train_pack([_spec(c) for c in pack])
     packed = _files(_spec(pack[1]).run_dir)
@@ -56,8 +73,9 @@ def test_pack_with_duplicate_runs_is_refused(cfg_factory):
         check_pack([cfg_factory("seed=0"), cfg_factory("seed=0")])
 
 
+@pytest.mark.parametrize("options", [[], OPTIONS], ids=["paper", "options"])
 def test_sigkill_mid_training_then_resume_gives_the_uninterrupted_numbers(
-    tmp_path, cfg_factory, small_overrides, run_cli
+    tmp_path, cfg_factory, small_overrides, run_cli, options
 ):
     over = [
         "algo=dqn",
@@ -65,6 +83,7 @@ def test_sigkill_mid_training_then_resume_gives_the_uninterrupted_numbers(
         "seed=2",
         "train.total_steps=4000",
         "train.checkpoint_every=500",
+        *options,
     ]
     ref = cfg_factory(*over, "name=ref")
     train_pack([_spec(ref)])

@@ -62,7 +62,8 @@ class BatchedQNet:
 
     Linear layers are initialised like ``nn.Linear``'s default (Kaiming-uniform weights, uniform
     biases, bound ``1/sqrt(fan_in)``) from ``torch.Generator().manual_seed(seeds[k])``, in layer
-    order (hidden layers, then the value head and the advantage head when ``dueling``); LayerNorm
+    order (hidden layers, then the value head and the advantage head when ``dueling``, stored as
+    one ``1 + A``-wide layer); LayerNorm
     gains start at 1 and biases at 0. Without options, slice ``k`` equals an ``nn.Sequential`` of
     ``nn.Linear`` built right after ``torch.manual_seed(seeds[k])`` (see ``network_state``).
 
@@ -96,9 +97,9 @@ class BatchedQNet:
         self.device = torch.device(device)
         sizes = [obs_dim, *self.hidden]
         self.layer_sizes: list[tuple[int, int]] = list(zip(sizes[:-1], sizes[1:], strict=True))
-        last = sizes[-1]
-        heads = [(last, 1), (last, n_actions)] if self.dueling else [(last, n_actions)]
-        self.layer_sizes += heads
+        # the dueling head is one layer of 1 + A outputs (V, then A): a 1-wide batched matmul
+        # takes a different kernel for one network than for several (not pack-invariant)
+        self.layer_sizes.append((sizes[-1], n_actions + (1 if self.dueling else 0)))
         # parameter shapes in row order: (name, shape without K)
         self._shapes: list[tuple[str, tuple[int, ...]]] = []
         for j, (i, o) in enumerate(self.layer_sizes):
@@ -126,13 +127,19 @@ class BatchedQNet:
         """One network's parameters: linears as ``nn.Linear.reset_parameters`` draws them."""
         g = torch.Generator().manual_seed(seed)
         parts = []
+        last = len(self.layer_sizes) - 1
         for j, (fan_in, fan_out) in enumerate(self.layer_sizes):
-            w = torch.empty(fan_out, fan_in)  # nn.Linear's [out, in]
-            nn.init.kaiming_uniform_(w, a=math.sqrt(5), generator=g)
-            b = torch.empty(fan_out)
-            bound = 1 / math.sqrt(fan_in)
-            nn.init.uniform_(b, -bound, bound, generator=g)
-            parts += [w.t().reshape(-1), b]  # stored as [in, out] for x @ W
+            outs = [1, fan_out - 1] if self.dueling and j == last else [fan_out]  # V, then A
+            ws, bs = [], []
+            for o in outs:
+                w = torch.empty(o, fan_in)  # nn.Linear's [out, in]
+                nn.init.kaiming_uniform_(w, a=math.sqrt(5), generator=g)
+                b = torch.empty(o)
+                bound = 1 / math.sqrt(fan_in)
+                nn.init.uniform_(b, -bound, bound, generator=g)
+                ws.append(w)
+                bs.append(b)
+            parts += [torch.cat(ws).t().reshape(-1), torch.cat(bs)]  # [in, out] for x @ W
             if self.layer_norm and j < len(self.hidden):
                 parts += [torch.ones(fan_out), torch.zeros(fan_out)]
         return torch.cat(parts)
@@ -173,8 +180,8 @@ class BatchedQNet:
         j = len(self.hidden)
         if not self.dueling:
             return torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])
-        v = torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])  # V(s)        [K, M, 1]
-        a = torch.baddbmm(p[f"b{j + 1}"], x, p[f"w{j + 1}"])  # A(s, .) [K, M, A]
+        va = torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])  # [V(s), A(s, .)]  [K, M, 1 + A]
+        v, a = va[..., :1], va[..., 1:]
         return v + (a - a.mean(-1, keepdim=True))  # Wang et al. 2016, eq. 9
 
     __call__ = forward
