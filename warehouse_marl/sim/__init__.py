@@ -1,6 +1,10 @@
 """Vectorised RWARE-compatible warehouse simulator (numpy only: no torch, no Hydra)."""
 
-from .core import (
+from .core import VecWarehouse
+from .events import DELIVERED, DROPPED_UNDELIVERED, PICKED, REACHED, RETURNED
+from .layout import Layout, LayoutError, generate_layout, get_layout, parse_layout
+from .observe import obs_dim_for
+from .rules import (
     DIR_DOWN,
     DIR_LEFT,
     DIR_RIGHT,
@@ -12,11 +16,7 @@ from .core import (
     REWARD_TYPES,
     RIGHT,
     TOGGLE_LOAD,
-    VecWarehouse,
-    obs_dim_for,
 )
-from .events import DELIVERED, DROPPED_UNDELIVERED, PICKED, REACHED, RETURNED
-from .layout import Layout, LayoutError, generate_layout, get_layout, parse_layout
 
 __all__ = [
     "VecWarehouse",

@@ -20,18 +20,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .core import FORWARD, LEFT, NOOP, RIGHT, TOGGLE_LOAD, VecWarehouse
+from .core import VecWarehouse
+from .rules import DX, DY, FORWARD, LEFT, NOOP, RIGHT, TOGGLE_LOAD, TURN
 
 if TYPE_CHECKING:  # pragma: no cover
     from .layout import Layout
 
 __all__ = ["BFSPlanner", "planner_deliveries"]
 
-_DX = (0, 0, -1, 1)  # UP, DOWN, LEFT, RIGHT
-_DY = (-1, 1, 0, 0)
-# RWARE turns along [UP, RIGHT, DOWN, LEFT]: RIGHT is clockwise.
-_TURN_LEFT = (2, 3, 1, 0)
-_TURN_RIGHT = (3, 2, 0, 1)
+_TURN_LEFT = TURN[LEFT]  # new direction by direction
+_TURN_RIGHT = TURN[RIGHT]
 
 _UNREACHABLE = 1 << 30
 _MAX_CACHE = 4096
@@ -72,7 +70,7 @@ class BFSPlanner:
         for c in range(n_cells):
             y, x = divmod(c, self.width)
             for d in range(4):
-                nx, ny = x + _DX[d], y + _DY[d]
+                nx, ny = x + DX[d], y + DY[d]
                 if 0 <= nx < self.width and 0 <= ny < self.height:
                     fwd[c][d] = ny * self.width + nx
         self._fwd = fwd

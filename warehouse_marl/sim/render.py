@@ -10,13 +10,41 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 from PIL import Image, ImageDraw
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .core import VecWarehouse
+from .layout import Layout
+
+
+class Drawable(Protocol):
+    """What the drawing reads of a `VecWarehouse` (this module does not import the simulator)."""
+
+    height: int
+    width: int
+    layout: Layout
+    goals: Any
+    shelf_x: np.ndarray
+    shelf_y: np.ndarray
+    requests: np.ndarray
+    agent_x: np.ndarray
+    agent_y: np.ndarray
+    agent_dir: np.ndarray
+    carried: np.ndarray
+
+
+class Steppable(Drawable, Protocol):
+    """A `VecWarehouse` as `record_episode` drives it."""
+
+    autoreset: bool
+
+    def reset(self, seed: int | None = None) -> np.ndarray: ...
+
+    def observe(self) -> np.ndarray: ...
+
+    def step(self, actions: np.ndarray) -> tuple: ...
+
 
 BACKGROUND = (250, 250, 250)
 SLOT = (228, 228, 228)  # shelf slot (non-highway) cell
@@ -33,7 +61,7 @@ HEADING = (20, 20, 20)
 _HEADING = ((0, -1), (0, 1), (-1, 0), (1, 0))
 
 
-def render_rgb(env: VecWarehouse, env_index: int = 0, cell_px: int = 32) -> np.ndarray:
+def render_rgb(env: Drawable, env_index: int = 0, cell_px: int = 32) -> np.ndarray:
     """Draw env `env_index` as uint8 `[H * cell_px + 1, W * cell_px + 1, 3]`."""
     h, w = int(env.height), int(env.width)
     c = int(cell_px)
@@ -102,7 +130,7 @@ def write_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 8.0) 
 
 
 def record_episode(
-    env: VecWarehouse,
+    env: Steppable,
     policy_fn: Callable[[np.ndarray], np.ndarray],
     path: str | Path,
     steps: int = 500,
@@ -138,7 +166,7 @@ def _cell_box(x: int, y: int, c: int, inset: int) -> list[int]:
     return [x * c + inset, y * c + inset, (x + 1) * c - inset, (y + 1) * c - inset]
 
 
-def _goals(env: VecWarehouse) -> list[tuple[int, int]]:
+def _goals(env: Drawable) -> list[tuple[int, int]]:
     goals = getattr(env, "goals", None)
     if goals is None:
         goals = env.layout.goals
