@@ -7,7 +7,7 @@ Rules (why in brackets):
 
 - Each segment is earned at most once per cycle; the paid flags re-arm only on a completion
   (RETURNED after a delivery) or an episode reset. [A shaping that repaid reach/pick after an
-  undelivered drop was farmed by IQL down to ~0.03 deliveries per episode (DESIGN.md).]
+  undelivered drop was farmed by IQL down to ~0.03 deliveries per episode (docs/design.md).]
 - DROPPED_UNDELIVERED sends the stage back to "reach" without re-arming anything: picking and
   dropping the same shelf again earns nothing until the cycle completes.
 - Out of order events earn their own segment only; skipped segments are not back-paid and stay

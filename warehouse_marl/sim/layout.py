@@ -35,7 +35,7 @@ NAMED_SIZES: dict[str, tuple[int, int]] = {
 }
 NAMED_COLUMN_HEIGHT = 8
 
-# Our reconstruction of the paper's Figure 10 (not in the text); see DESIGN.md.
+# Our reconstruction of the paper's Figure 10 (not in the text); see docs/design.md, section 2.5.
 _PAPER = """
 ...........
 .x...x...x.
