@@ -29,7 +29,10 @@ def load(run_dir: Path):
         return pol.cfg, pol.make_sim(1), pol.make_learner(1), pol.step
     from warehouse_marl.train.build import make_learner, make_sim
 
+    from warehouse_marl.config import AlgoConfig
+
     cfg = OmegaConf.load(run_dir / "config.yaml")
+    cfg.algo = OmegaConf.merge(OmegaConf.structured(AlgoConfig), cfg.algo)  # keys added since
     ckpt = torch.load(run_dir / "checkpoints" / "last.pt", map_location="cpu", weights_only=False)
     env = make_sim(cfg.env, 1)
     learner = make_learner([cfg], env, torch.device("cpu"))

@@ -46,7 +46,26 @@ FAST = [
     "algo.eps_fraction=0.2",
 ]
 
+# round 4: the preset (FAST + advantage learning), and each option removed in turn
+PRESET = [*FAST, "algo.lr=0.0003", "algo.action_gap=0.9"]
+
 VARIANTS: dict[str, list[str]] = {
+    "preset_ddqn": PRESET,
+    "preset_dqn": [*PRESET, "algo.double=false"],
+    "abl_no_nstep": [*PRESET, "algo.n_step=1"],
+    "abl_no_dueling": [*PRESET, "algo.dueling=false"],
+    "abl_no_share": [*PRESET, "algo.share_params=false", "algo.agent_id=false"],
+    "abl_no_norm": [*PRESET, "algo.normalize_obs=false"],
+    "abl_mse": [*PRESET, "algo.loss=mse"],
+    "abl_freq10": [*PRESET, "algo.train_freq=10"],
+    "abl_no_al": [*PRESET, "algo.action_gap=0.0"],
+    # the dual tables for the preset: shipped (chosen for the paper's learner), first guess, middle
+    "dual_shipped": [*PRESET, "reward=dual"],
+    "dual_first": [*PRESET, "reward=dual", "reward.rm1={reach:0.3,pick:0.3,deliver:0.3,return:0.1}",
+                   "reward.rm2={reach:0.1,pick:0.1,deliver:0.5,return:0.3}"],
+    "dual_middle": [*PRESET, "reward=dual",
+                    "reward.rm1={reach:0.15,pick:0.15,deliver:0.6,return:0.1}",
+                    "reward.rm2={reach:0.05,pick:0.05,deliver:0.6,return:0.3}"],
     "base": [],
     "plus": PLUS,
     "plus_lr1e3": [*PLUS, "algo.lr=0.001"],
