@@ -1,12 +1,15 @@
 """`wmarl`: one command, subcommands dispatching to Hydra (train, sweep) or argparse (the rest).
 
-wmarl train algo=ddqn reward=dual seed=3     one run (any Hydra override)
-wmarl sweep [seed=0,1 hydra/launcher=joblib] the paper grid, packed; Hydra multirun over packs
+wmarl train algo=ddqn reward=dual seed=3     one run (any Hydra override; -m: a sweep of its axes)
+wmarl sweep [seed=0,1 algo.lr=1e-3,1e-4]     the paper grid and any axes, packed; Hydra multirun
 wmarl plot results/<sweep>                    figures, summary.csv/.md (and report.md)
 wmarl bench env|train                         throughput against baselines, side by side
 wmarl render <run_dir>                        GIF of the trained greedy policy
 wmarl demo                                    a scripted robot team in the paper layout
 wmarl reproduce [--demo]                      the paper grid, then plots and report.md
+wmarl --version                               the installed version
+
+`wmarl <command> --help` explains each command.
 """
 
 from __future__ import annotations
@@ -16,34 +19,29 @@ import sys
 USAGE = __doc__
 
 
-def _hydra_main(argv: list[str]) -> int:
-    """Run the Hydra app with `argv` as its command line (train and sweep share it)."""
-    from warehouse_marl.train.app import hydra_app
-
-    old = sys.argv
-    sys.argv = ["wmarl", *argv]
-    try:
-        hydra_app()
-    except SystemExit as e:  # hydra exits on --help and on config errors
-        return int(e.code or 0)
-    finally:
-        sys.argv = old
-    return 0
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] in ("-h", "--help", "help"):
+    if not argv:
+        print(USAGE, file=sys.stderr)
+        return 2
+    if argv[0] in ("-h", "--help", "help"):
         print(USAGE)
+        return 0
+    if argv[0] in ("-V", "--version"):
+        from warehouse_marl import __version__
+
+        print(f"wmarl {__version__}")
         return 0
     cmd, rest = argv[0], argv[1:]
     try:
         if cmd == "train":
-            return _hydra_main(rest)
-        if cmd == "sweep":
-            from warehouse_marl.train.app import sweep_argv
+            from warehouse_marl.train.app import train_main
 
-            return _hydra_main(sweep_argv(rest))
+            return train_main(rest)
+        if cmd == "sweep":
+            from warehouse_marl.train.app import sweep_main
+
+            return sweep_main(rest)
         if cmd == "plot":
             from warehouse_marl.analysis.cli import main as plot_main
 

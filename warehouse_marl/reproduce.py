@@ -72,17 +72,19 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     scale = "demo" if args.demo else "paper"
     name = args.name or scale
-    from omegaconf import OmegaConf
+    from warehouse_marl.config import load_run_config
+    from warehouse_marl.train.app import sweep_main
 
-    from warehouse_marl.cli import _hydra_main
-    from warehouse_marl.train.app import sweep_argv
-
-    overrides = [f"train={scale}", f"name={name}", f"results_dir={args.results_dir}",
-                 *args.overrides]
+    overrides = [
+        f"train={scale}",
+        f"name={name}",
+        f"results_dir={args.results_dir}",
+        *args.overrides,
+    ]
     if args.jobs > 1:
         overrides += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}"]
     t0 = time.perf_counter()
-    code = _hydra_main(sweep_argv(overrides))
+    code = sweep_main(overrides)
     if code:
         return code
     wall = time.perf_counter() - t0
@@ -91,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     if not runs:
         print(f"wmarl reproduce: no runs found under {sweep_dir}", file=sys.stderr)
         return 2
-    cfg = OmegaConf.load(runs[0] / "config.yaml")
+    cfg = load_run_config(runs[0] / "config.yaml")
     base = write_baseline(sweep_dir, cfg.env.layout, int(cfg.env.n_agents), int(cfg.env.max_steps))
     print(f"baseline: BFS planner delivers {base['deliveries_per_episode']:.2f} pods per episode")
     train_s = sum(json.loads((d / "summary.json").read_text()).get("wall_s", 0.0) for d in runs)
@@ -106,10 +108,21 @@ def main(argv: list[str] | None = None) -> int:
     }
     try:
         result = analyse(sweep_dir, progress=print)
-        out = write_report(sweep_dir, sweep_dir / "report.md", hardware=hardware(),
-                           wall_time_s=wall, extra=extra, analysis=result, progress=print)
+        out = write_report(
+            sweep_dir,
+            sweep_dir / "report.md",
+            hardware=hardware(),
+            wall_time_s=wall,
+            extra=extra,
+            analysis=result,
+            progress=print,
+        )
     except AnalysisError as e:
         print(f"wmarl reproduce: error: {e}", file=sys.stderr)
         return 2
     print(f"report: {out}")
+    print(
+        f"next: wmarl plot {sweep_dir} (figures again) | wmarl render {runs[0]} (a GIF) | "
+        f"wmarl train train={scale} seed=5 (one more run)"
+    )
     return 0

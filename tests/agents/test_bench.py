@@ -1,6 +1,6 @@
 """The micro-benchmarks run and return milliseconds."""
 
-from warehouse_marl.agents.bench import bench_baseline_update, bench_update
+from warehouse_marl.bench.update import bench_baseline_update, bench_update
 
 
 def test_bench_functions_run() -> None:

@@ -22,7 +22,7 @@ from warehouse_marl.rewards import (
 from warehouse_marl.rewards.scripted import CYCLE, D, P, R, T, X
 
 CONF = Path(warehouse_marl.__file__).parent / "conf"
-GROUP_FILES = ("sparse", "dual", "segmented", "cooperative", "two_stage")
+GROUP_FILES = ("sparse", "dual", "segmented", "dual_cooperative", "two_stage")
 
 
 def bad(key_pattern: str, n_agents: int = 2, total_episodes: int | None = None, **kw):
@@ -154,7 +154,7 @@ def test_dual_file_is_the_paper_setting(store):
 def test_schema_refuses_a_typo_key(store, tmp_path):
     (tmp_path / "reward").mkdir()
     (tmp_path / "reward" / "typo.yaml").write_text(
-        "# @package reward\ndefaults:\n  - base_reward\n  - _self_\n\nname: typo\nlamda: 0.9\n"
+        "# @package reward\ndefaults:\n  - /schema/reward@_here_\n  - _self_\n\nname: typo\nlamda: 0.9\n"
     )
     with initialize_config_dir(config_dir=str(tmp_path), version_base="1.3"):
         with pytest.raises(Exception, match="lamda"):

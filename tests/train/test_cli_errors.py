@@ -47,6 +47,8 @@ def test_corrupt_checkpoint(run_cli, tmp_path, small_overrides):
     state["step"] = 400
     torch.save(state, ckpt)
     ckpt.write_bytes(ckpt.read_bytes()[:1000])  # truncated: unreadable
+    summary = ckpt.parent.parent / "summary.json"  # a killed run: not done (a done one is kept)
+    summary.write_text(summary.read_text().replace('"done"', '"running"'))
     p = run_cli(*args)
     assert p.returncode == 2
     assert "corrupt" in p.stderr and "last.pt" in p.stderr

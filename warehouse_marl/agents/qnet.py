@@ -16,7 +16,7 @@ import torch
 from torch import Tensor, nn
 
 # Rows are padded to a multiple of this many floats (256 bytes): every network's slice then has the
-# same memory alignment, and per-row reductions split into fixed chunks (see ``row_sq_norm``).
+# same memory alignment, and per-row reductions split into fixed chunks (see ``dqn.row_norm``).
 ROW_ALIGN = 64
 
 _SEED_SALT = 0x51_4E_45_54  # "QNET": keeps network seeds apart from other streams of a run seed

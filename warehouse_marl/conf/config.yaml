@@ -1,6 +1,7 @@
-# wmarl: one run = algo x reward x env x train, plus a seed.
+# wmarl: one run = algo x reward x env x train, plus a seed. Every default value lives in the
+# schemas (warehouse_marl/config.py); this file picks the presets and configures Hydra.
 #   wmarl train algo=ddqn reward=dual seed=3
-#   wmarl sweep                    # the paper grid (sweep.grid below), packed sweep.pack_size runs a job
+#   wmarl sweep                    # the paper grid (sweep.grid), packed sweep.pack_size runs a job
 defaults:
   - base_config
   - algo: dqn
@@ -10,27 +11,12 @@ defaults:
   - override hydra/job_logging: stdout
   - _self_
 
-seed: 0
-name: ${train.name}          # results/<name>/<run>
-run: ${algo.name}-${reward.name}-s${seed}
-results_dir: results
-resume: true
-
-sweep:
-  # The paper's grid (section 4.5): {DQN, DDQN} x {algorithm itself, Dual Segmented Reward Model} x 5.
-  grid:
-    algo: [dqn, ddqn]
-    reward: [sparse, dual]
-    seed: [0, 1, 2, 3, 4]
-  pack_size: 20              # runs trained together in one process (1 = plain Hydra multirun)
-
 hydra:
   help:
     app_name: wmarl
     header: |
       wmarl train [overrides]: one run.  wmarl sweep [overrides]: sweep.grid, packed.
       Examples: wmarl train algo=ddqn reward=dual seed=3 | wmarl sweep seed=0,1 train=demo
-      (base_* entries are the schemas behind each group, not options to pick)
   job:
     chdir: false
   # a run writes its own resolved config.yaml; Hydra's output dir would only duplicate it

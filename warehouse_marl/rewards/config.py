@@ -8,21 +8,15 @@ one), so the reward logic stays free of configuration frameworks.
 Segment values are OUR reconstruction: the paper's Figure 11 (the segment reward tables of Reward
 Model No. 1 and No. 2) is an image that the text does not carry. The text only says that RM1 puts
 "higher reward values for initial actions" and RM2 "for the latter actions" (section 3.2.3), and
-that a full action's partial rewards sum to at most the maximum reward value (eq. 10). Our tables
-(max_reward = 1; every table sums to exactly max_reward so that a full action is worth what the
-sparse delivery is worth at m = 0, as eq. 10 says "should equal"):
-
-    segment     RM1 (early)   RM2 (late)   segmented (one table)
-    reach         0.1           0.0          0.2
-    pick          0.1           0.0          0.2
-    deliver       0.7           0.7          0.4
-    return        0.1           0.3          0.2
+that a full action's partial rewards sum to at most the maximum reward value (eq. 10). The tables
+below (`RM1_DEFAULT`, `RM2_DEFAULT`, `SEGMENTED_DEFAULT`) are the one place they are written: the
+YAML presets and the docs take them from here. Every table sums to exactly max_reward = 1, so that
+a full action is worth what the sparse delivery is worth at m = 0 (eq. 10's "should equal").
 
 How the dual tables were chosen (on tuning seeds 100-103 only, never on the report's seeds 0-4;
 DQN, paper layout, deliveries summed over the first 395k steps of 1M-step runs, seeds 100-103;
-`scripts/tune_dual.py`): sparse 395/158/179/298; RM1 0.3/0.3/0.3/0.1 + RM2 0.1/0.1/0.5/0.3 (our
-first guess) 15/46/18/14; RM1 0.15/0.15/0.6/0.1 + RM2 0.05/0.05/0.6/0.3: 32/136/18/152; the
-tables above: 381/216/14/338.
+the candidates are `scripts/tune_dual.py`'s): sparse 395/158/179/298; dual-first-guess 15/46/18/14;
+dual-middle 32/136/18/152; dual-shipped (the tables below) 381/216/14/338.
 Under eq. 10 every unit paid for reach or pick is taken from the delivery, and with lambda = 0.99
 per episode the decayed part is gone after a few hundred episodes, so a small undecayed delivery
 share leaves the robots with a weaker task signal than the sparse reward for the rest of training.
@@ -54,7 +48,8 @@ SWITCHES: tuple[str, ...] = ("first_completion", "half_episode", "half_training"
 # Float slack for sums such as 0.3 + 0.3 + 0.3 + 0.1 (not a clamp: anything past it is refused).
 _SUM_TOL = 1e-9
 
-# Our reconstruction of Figure 11 (see the module docstring).
+# Our reconstruction of Figure 11 (see the module docstring): RM1 weights the early partial actions,
+# RM2 the late ones; the single `segmented` table spreads max_reward over all four.
 RM1_DEFAULT: dict[str, float] = {"reach": 0.1, "pick": 0.1, "deliver": 0.7, "return": 0.1}
 RM2_DEFAULT: dict[str, float] = {"reach": 0.0, "pick": 0.0, "deliver": 0.7, "return": 0.3}
 SEGMENTED_DEFAULT: dict[str, float] = {"reach": 0.2, "pick": 0.2, "deliver": 0.4, "return": 0.2}
@@ -88,26 +83,31 @@ class RewardConfig:
     """
 
     name: str = "dual"
-    model: str = "dual"
-    relationship: str = "mixed"
-    w: float = 0.6
-    max_reward: float = 1.0
-    segments: dict[str, float] = field(default_factory=lambda: dict(SEGMENTED_DEFAULT))
-    rm1: dict[str, float] = field(default_factory=lambda: dict(RM1_DEFAULT))
-    rm2: dict[str, float] = field(default_factory=lambda: dict(RM2_DEFAULT))
-    lam: float = 0.99
-    decay: str = "rm1"
-    exempt: list[str] = field(default_factory=lambda: ["deliver"])
-    switch: str = "first_completion"
-    max_steps: int = 500
+    model: str = "dual"  # the paper's Dual Segmented Reward Model (section 3.2.3, Algorithm 1)
+    relationship: str = "mixed"  # paper section 4.3: mixed (eq. 12-13)
+    w: float = 0.6  # paper section 4.3 (eq. 12-13): the achiever 0.6, the other robot 0.4
+    max_reward: float = 1.0  # paper section 4.3
+    segments: dict[str, float] = field(default_factory=lambda: dict(SEGMENTED_DEFAULT))  # ours
+    rm1: dict[str, float] = field(default_factory=lambda: dict(RM1_DEFAULT))  # ours (Fig. 11a)
+    rm2: dict[str, float] = field(default_factory=lambda: dict(RM2_DEFAULT))  # ours (Fig. 11b)
+    lam: float = 0.99  # eq. 14, paper Table 1
+    decay: str = "rm1"  # Algorithm 1: "Reward Model No. 1 with Learning Decay Method"
+    exempt: list[str] = field(default_factory=lambda: ["deliver"])  # eq. 14's r_n (see models.py)
+    switch: str = "first_completion"  # Algorithm 1 (c-3)
+    max_steps: int = 500  # RWARE's episode length; Hydra configs take env.max_steps
+
+
+# In a composed run config the episode length used by switch=half_episode is the env's.
+_MAX_STEPS_FROM_ENV = "${oc.select:env.max_steps,500}"
 
 
 def register_configs(cs: Any) -> None:
-    """Store the schema as `reward/base_reward` so group YAMLs can start `defaults: [base_reward]`.
+    """Store the schema as `schema/reward`, which the group YAMLs extend (`defaults:
+    [/schema/reward@_here_]`); it is not a selectable `reward=` option.
 
     `cs` is Hydra's `ConfigStore.instance()`; it is passed in so this module needs no Hydra import.
     """
-    cs.store(group="reward", name="base_reward", node=RewardConfig)
+    cs.store(group="schema", name="reward", node=RewardConfig(max_steps=_MAX_STEPS_FROM_ENV))
 
 
 def coerce_config(cfg: RewardConfig | Mapping[str, Any]) -> RewardConfig:

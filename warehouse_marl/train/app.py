@@ -1,9 +1,11 @@
-"""The Hydra application behind `wmarl train` and `wmarl sweep`.
+"""`wmarl train` and `wmarl sweep`: command-line checks, sweep planning and the Hydra application.
 
-`wmarl train ...` is a plain Hydra run: one run, a pack of one.
-`wmarl sweep ...` becomes a Hydra multirun over `pack=0..P-1`: every launcher job recomputes the
-same grid from its config (`sweep.grid`, `sweep.pack_size`), takes pack number `pack`, composes each
-member's config (the job's overrides plus the member's) and trains them together.
+`wmarl train ...` composes and checks the run's config (one line naming the key and exit 2 on bad
+input, before anything is created), then runs the Hydra app: one run, a pack of one, named by
+`sweep.run_name`. `wmarl train -m ...` is a sweep over the given axes only.
+`wmarl sweep ...` plans the sweep (axes, names, packs: `train/sweep.py`), checks every run, then
+becomes a Hydra multirun over `pack=0..P-1`: every launcher job plans the same sweep again from its
+config (`sweep.grid`, `sweep.pack_size`) and trains pack number `pack`.
 """
 
 from __future__ import annotations
@@ -14,13 +16,32 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from warehouse_marl.config import compose_config, register_configs
-from warehouse_marl.train.results import ResultsError, check_writable
-from warehouse_marl.train.sweep import SweepError, expand_grid, make_packs, split_cli_overrides
+from warehouse_marl.config import compose_config, config_warnings, register_configs
+from warehouse_marl.train.build import check_run_config
+from warehouse_marl.train.results import check_writable
+from warehouse_marl.train.sweep import name_run, plan_sweep, split_cli_overrides
 
 register_configs()
 
 USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, RuntimeError, OSError)
+# Hydra flags that take a value (`--cfg job`, `-cn other`)
+_VALUE_FLAGS = ("--cfg", "-c", "--package", "-p", "--config-path", "-cp", "--config-name", "-cn")
+_VALUE_FLAGS += ("--config-dir", "-cd", "--experimental-rerun")
+_INFO_TOPICS = ("all", "config", "defaults", "defaults-tree", "plugins", "searchpath")
+_HELP = ("-h", "--help", "--hydra-help", "--info", "-i", "--version")
+
+
+def run_hydra(argv: list[str]) -> int:
+    """Run the Hydra app with `argv` as its command line (train and sweep share it)."""
+    old = sys.argv
+    sys.argv = ["wmarl", *argv]
+    try:
+        hydra_app()
+    except SystemExit as e:  # hydra exits on --help and on config errors
+        return int(e.code or 0)
+    finally:
+        sys.argv = old
+    return 0
 
 
 def _compose(overrides: list[str]) -> DictConfig:
@@ -35,11 +56,11 @@ def _job_overrides() -> list[str]:
     return [o for o in HydraConfig.get().overrides.task if not o.startswith("pack=")]
 
 
-def _pack_members(cfg: DictConfig) -> list[list[str]]:
+def _job_pack(cfg: DictConfig) -> list[DictConfig]:
     grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True)
-    packs = make_packs(expand_grid(grid), int(cfg.sweep.pack_size))
+    packs = plan_sweep(_job_overrides(), grid, int(cfg.sweep.pack_size), _compose)
     if not 0 <= cfg.pack < len(packs):
-        raise SweepError(f"pack={cfg.pack} does not exist: this sweep has {len(packs)} packs")
+        raise ValueError(f"pack={cfg.pack} does not exist: this sweep has {len(packs)} packs")
     return packs[cfg.pack]
 
 
@@ -49,40 +70,139 @@ def hydra_app(cfg: DictConfig) -> None:
 
     try:
         if cfg.pack is None:
+            name_run(cfg, _job_overrides(), set(), _compose)
             cfgs = [cfg]
         else:
-            base = _job_overrides()
-            cfgs = [_compose([*base, *m]) for m in _pack_members(cfg)]
-        specs = [RunSpec(c, Path(c.results_dir) / c.name / c.run) for c in cfgs]
-        train_pack(specs)
+            cfgs = _job_pack(cfg)
+        for c in cfgs:
+            check_run_config(c)
+        train_pack([RunSpec(c, Path(c.results_dir) / c.name / c.run) for c in cfgs])
     except USER_ERRORS as e:
         print(f"wmarl: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
 
 
-def sweep_argv(argv: list[str]) -> list[str]:
-    """Turn `wmarl sweep` arguments into the Hydra multirun command line over packs."""
-    flags = [a for a in argv if a.startswith("-")]
-    overrides = [a for a in argv if not a.startswith("-")]
-    if any(f in ("-h", "--help", "--hydra-help") for f in flags):
-        return flags
-    plain = [o for o in overrides if not o.startswith(("hydra/", "hydra.", "+hydra"))]
-    cfg = compose_config([o for o in plain if "," not in o])
-    grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True)
-    rest, grid = split_cli_overrides(overrides, grid)
+# ---- the command line ---------------------------------------------------------------------------
+
+
+def split_argv(argv: list[str]) -> tuple[list[str], list[str]]:
+    """Hydra flags (with their values) and overrides."""
+    flags, overrides, i = [], [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _VALUE_FLAGS and i + 1 < len(argv):
+            flags += [a, argv[i + 1]]
+            i += 2
+            continue
+        if a in ("--info", "-i") and i + 1 < len(argv) and argv[i + 1] in _INFO_TOPICS:
+            flags += [a, argv[i + 1]]
+            i += 2
+            continue
+        (flags if a.startswith("-") else overrides).append(a)
+        i += 1
+    return flags, overrides
+
+
+def error_line(e: BaseException) -> str:
+    """One line for a composition or config error (Hydra's messages span several lines)."""
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    keep = [
+        ln
+        for ln in lines
+        if not ln.startswith(("full_key:", "object_type", "Config search path", "provider="))
+        and not ln.startswith("To append to your config")
+    ]
+    if any(ln.startswith("Available options") for ln in keep):
+        i = next(i for i, ln in enumerate(keep) if ln.startswith("Available options"))
+        keep = [*keep[:i], f"{keep[i].rstrip(':')}: {', '.join(keep[i + 1 :])}"]
+    return ": ".join(keep) if keep else type(e).__name__
+
+
+def _config_errors() -> tuple[type[BaseException], ...]:
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    return (*USER_ERRORS, HydraException, OmegaConfBaseException)
+
+
+def _checked(overrides: list[str]) -> DictConfig:
+    """The composed, checked config of one run (raises one of `_config_errors`)."""
+    cfg = compose_config(overrides)
+    check_run_config(cfg)
+    for w in config_warnings(cfg):
+        print(f"wmarl: warning: {w}", file=sys.stderr)
+    return cfg
+
+
+def train_main(argv: list[str]) -> int:
+    """`wmarl train [flags] [overrides]`."""
+    flags, overrides = split_argv(argv)
+    if "-m" in flags or "--multirun" in flags:
+        rest = [a for a in argv if a not in ("-m", "--multirun")]
+        return sweep_main(rest, default_grid=False)
+    if not any(f in _HELP for f in flags):
+        try:
+            _checked(overrides)
+        except _config_errors() as e:
+            print(f"wmarl: error: {error_line(e)}", file=sys.stderr)
+            return 2
+    return run_hydra(argv)
+
+
+def sweep_main(argv: list[str], default_grid: bool = True) -> int:
+    """`wmarl sweep [flags] [overrides]` (`default_grid=False`: `wmarl train -m`)."""
+    flags, _ = split_argv(argv)
+    if any(f in _HELP for f in flags):
+        return run_hydra(argv)
+    show = next((i for i, a in enumerate(argv) if a in ("--cfg", "-c")), None)
+    if show is not None:  # `--cfg job` (or hydra, all): every planned run's config
+        argv = argv[:show] + argv[show + 2 :]
     try:
-        packs = make_packs(expand_grid(grid), int(cfg.sweep.pack_size))
-        check_writable(Path(cfg.results_dir) / cfg.name)
-    except (SweepError, ResultsError) as e:
-        print(f"wmarl: error: {e}", file=sys.stderr)
-        raise SystemExit(2) from None
-    axes = ",".join(f"{k}:[{','.join(str(v) for v in vals)}]" for k, vals in grid.items())
+        hydra_argv, packs = sweep_argv(argv, default_grid)
+    except _config_errors() as e:
+        print(f"wmarl: error: {error_line(e)}", file=sys.stderr)
+        return 2
+    if show is not None:
+        for p, pack in enumerate(packs):
+            for cfg in pack:
+                print(f"# pack {p}: {cfg.run}\n{OmegaConf.to_yaml(cfg)}")
+        return 0
+    return run_hydra(hydra_argv)
+
+
+def sweep_argv(argv: list[str], default_grid: bool = True) -> tuple[list[str], list]:
+    """Plan a sweep from `wmarl sweep` arguments, check every run, and give the Hydra multirun
+    command line over its packs (and the packs). Raises on bad input; creates nothing."""
+    flags, overrides = split_argv(argv)
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        plain = [o for o in overrides if not o.startswith(("hydra/", "hydra.", "+hydra"))]
+        probe = split_cli_overrides(plain, {}, loader)[0]  # the overrides that are not axes
+        cfg = _compose(probe)
+        grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True) if default_grid else {}
+        rest, grid = split_cli_overrides(overrides, grid, loader)
+        base = [o for o in rest if not o.startswith(("hydra/", "hydra.", "+hydra", "-"))]
+        packs = plan_sweep(base, grid, int(cfg.sweep.pack_size), _compose)
+        for pack in packs:
+            for c in pack:
+                check_run_config(c)
+    for w in {w for pack in packs for c in pack for w in config_warnings(c)}:
+        print(f"wmarl: warning: {w}", file=sys.stderr)
+    for pack in packs:
+        for c in pack:
+            check_writable(Path(c.results_dir) / c.name / c.run)
     n_runs = sum(len(p) for p in packs)
     print(f"wmarl sweep: {n_runs} runs in {len(packs)} pack(s) of <= {cfg.sweep.pack_size}")
+    for i, pack in enumerate(packs):
+        print(f"  pack {i}: {', '.join(c.run for c in pack)}")
+    axes = ",".join(f"{k}:[{','.join(str(v) for v in vals)}]" for k, vals in grid.items())
     return [
         *flags,
         "--multirun",
         f"pack={','.join(str(i) for i in range(len(packs)))}",
         f"sweep.grid={{{axes}}}",
         *rest,
-    ]
+    ], packs

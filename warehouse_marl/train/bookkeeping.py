@@ -112,10 +112,14 @@ class RunLog:
     r: int  # row in the pack
     episode: int = 0
     wall_s: float = 0.0
+    # the length the epsilon schedule is laid out for: train.total_steps when the run started,
+    # kept when a finished run is extended (its epsilon stays at eps_end)
+    schedule_steps: int = 0
     episodes_csv: CsvLog = dataclasses.field(init=False)
     eval_csv: CsvLog = dataclasses.field(init=False)
 
     def __post_init__(self) -> None:
+        self.schedule_steps = self.schedule_steps or int(self.cfg.train.total_steps)
         self.episodes_csv = CsvLog(self.run_dir / "episodes.csv", EPISODE_COLUMNS)
         self.eval_csv = CsvLog(self.run_dir / "eval.csv", EVAL_COLUMNS)
 

@@ -18,6 +18,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from warehouse_marl.agents import BatchedDQN, BatchedReplay
+from warehouse_marl.config import ConfigError, validate_run_config
 from warehouse_marl.rewards import RewardModel, make_reward_model
 from warehouse_marl.sim import VecWarehouse, get_layout
 from warehouse_marl.train.packing import per_run, shared
@@ -56,7 +57,7 @@ def make_sim(env_cfg: DictConfig, n_envs: int, autoreset: bool = True) -> VecWar
         request_queue_size=env_cfg.request_queue_size,
         max_steps=int(env_cfg.max_steps),
         sensor_range=int(env_cfg.sensor_range),
-        reward_type=env_cfg.sim_reward,
+        reward_type=env_cfg.reward_type,
         time_limit=env_cfg.time_limit,
         autoreset=autoreset,
     )
@@ -166,7 +167,9 @@ class Pack:
 def make_device(cfgs: Sequence[DictConfig]) -> torch.device:
     device = torch.device(shared(cfgs, "train.device"))
     if device.type == "cuda" and not torch.cuda.is_available():
-        raise ValueError("train.device=cuda but no CUDA device is available; use train.device=cpu")
+        raise ConfigError(
+            f"train.device = {device}: no CUDA device is available; use train.device=cpu"
+        )
     return device
 
 
@@ -190,3 +193,17 @@ def make_pack(cfgs: Sequence[DictConfig]) -> Pack:
         act_rngs=[np.random.default_rng(s.act) for s in seeds],
         replay_rngs=[np.random.default_rng(s.replay) for s in seeds],
     )
+
+
+def check_run_config(cfg: DictConfig) -> None:
+    """Refuse a run config that cannot be built, before anything is created: value ranges
+    (`config.validate_run_config`), the layout and request queue, the reward config, the device.
+    Every message is one line naming the key."""
+    validate_run_config(cfg)
+    try:
+        sim = make_sim(cfg.env, 1)
+    except ValueError as e:
+        raise ConfigError(f"env (layout {cfg.env.layout!r}): {e}") from None
+    total_episodes = math.ceil(int(cfg.train.total_steps) / sim.max_steps)
+    make_reward_model(cfg.reward, 1, sim.n_agents, total_episodes)  # RewardConfigError names it
+    make_device([cfg])

@@ -8,18 +8,17 @@ through `load_checkpoint`.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
+from warehouse_marl.config import config_diff, load_run_config
 from warehouse_marl.train.bookkeeping import Counters, RunLog
 from warehouse_marl.train.build import Pack
 from warehouse_marl.train.results import ResultsError, atomic_torch_save, atomic_write_json
-
-# keys that may change between a run and its resumption without changing its numbers
-VOLATILE_KEYS = ("train.progress", "pack", "resume", "sweep", "train.torch_threads")
 
 
 def checkpoint_path(run_dir: Path) -> Path:
@@ -50,6 +49,7 @@ def save_checkpoint(
         "done": done,
         "episode": run.episode,
         "wall_s": run.wall_s,
+        "schedule_steps": run.schedule_steps,
         "learner": pack.learner.state_dict(runs=[r]),
         "replay": pack.replay.state_dict(runs=[r]),
         "reward": model.env_state_dict(j),
@@ -83,6 +83,7 @@ def restore_checkpoint(pack: Pack, run: RunLog, counters: Counters, ckpt: dict[s
         counters.load(r, ckpt)
         run.episode = int(ckpt["episode"])
         run.wall_s = float(ckpt["wall_s"])
+        run.schedule_steps = int(ckpt.get("schedule_steps", ckpt["summary"]["total_steps"]))
     except (KeyError, ValueError, RuntimeError, TypeError) as e:
         raise ResultsError(
             f"checkpoint of {run.run_dir} does not fit this run ({type(e).__name__}: {e});"
@@ -90,35 +91,65 @@ def restore_checkpoint(pack: Pack, run: RunLog, counters: Counters, ckpt: dict[s
         ) from None
 
 
-def _comparable(cfg: DictConfig) -> dict:
-    c = OmegaConf.to_container(cfg, resolve=True)
-    for k in VOLATILE_KEYS:
-        head, _, tail = k.partition(".")
-        if tail:
-            c.get(head, {}).pop(tail, None)
-        else:
-            c.pop(head, None)
-    return c
-
-
-def resume_point(cfg: DictConfig, run_dir: Path) -> tuple[int, dict | None]:
-    """Where a run starts: 0, its checkpoint's step, or -1 when it already finished."""
-    ckpt_path = checkpoint_path(run_dir)
+def run_status(cfg: DictConfig, run_dir: Path) -> str:
+    """`new`, `unfinished` or `done` (its summary.json says so and `train.total_steps` is what it
+    trained to), without loading the checkpoint. Refuses a directory holding another config (the
+    message lists the differing keys, old -> new) or asked to shrink."""
     cfg_path = run_dir / "config.yaml"
     if not cfg_path.exists():
-        return 0, None
-    old = OmegaConf.load(cfg_path)
-    if _comparable(old) != _comparable(cfg):
+        return "new"
+    old = load_run_config(cfg_path)
+    diff = config_diff(old, cfg, ignore=("train.total_steps",))
+    if diff:
         raise ResultsError(
-            f"{run_dir} holds a run with a different config; use another name="
-            " (results/<name>) or remove that directory"
+            f"{run_dir} holds a run with a different config ({'; '.join(diff)}): choose another"
+            " run= or name=, or remove that directory"
         )
     if not cfg.resume:
         raise ResultsError(f"{run_dir} exists and resume=false: remove it or use another name=")
-    if not ckpt_path.exists():
+    summary = read_summary(run_dir)
+    if summary.get("status") != "done":
+        return "unfinished"
+    old_T, new_T = int(old.train.total_steps), int(cfg.train.total_steps)
+    if new_T < old_T:
+        raise ResultsError(
+            f"{run_dir} is done at train.total_steps={old_T}; train.total_steps={new_T} would cut"
+            " it short: choose another run= or name="
+        )
+    return "done" if new_T == old_T else "unfinished"
+
+
+def read_summary(run_dir: Path) -> dict[str, Any]:
+    """A run's summary.json ({} when missing or unreadable: the run never got that far)."""
+    try:
+        return json.loads((Path(run_dir) / "summary.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def resume_point(cfg: DictConfig, run_dir: Path) -> tuple[int, dict | None]:
+    """Where a run starts: 0 (new, or never checkpointed), its checkpoint's step (unfinished, or
+    done and `train.total_steps` raised: it is extended), or -1 when it is done.
+
+    A done run is never retrained, with or without its checkpoint; extending one needs it.
+    """
+    status = run_status(cfg, run_dir)
+    if status == "done":
+        return -1, None
+    ckpt_path = checkpoint_path(run_dir)
+    extend = read_summary(run_dir).get("status") == "done"
+    if status == "new" or not ckpt_path.exists():
+        if extend:
+            raise ResultsError(
+                f"{run_dir} is done and has no {ckpt_path.relative_to(run_dir)} to extend it from"
+                f" to train.total_steps={cfg.train.total_steps}: choose another run= or name="
+            )
         return 0, None
     ckpt = load_checkpoint(ckpt_path)
     step = int(ckpt["step"])
-    if step >= int(cfg.train.total_steps) and ckpt.get("done"):
-        return -1, ckpt
+    if step > int(cfg.train.total_steps):
+        raise ResultsError(
+            f"{run_dir} is checkpointed at step {step} > train.total_steps="
+            f"{cfg.train.total_steps}: choose another run= or name="
+        )
     return step, ckpt

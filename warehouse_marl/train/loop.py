@@ -21,7 +21,9 @@ restore, where a run starts), packing.py (what a pack must share).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import logging
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,13 +33,22 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from warehouse_marl.agents import linear_epsilon
+from warehouse_marl.config import load_run_config
 from warehouse_marl.train.bookkeeping import Counters, RunLog, eval_rows
-from warehouse_marl.train.build import Pack, eval_point_seed, make_pack
-from warehouse_marl.train.checkpoint import restore_checkpoint, resume_point, save_checkpoint
+from warehouse_marl.train.build import Pack, check_run_config, eval_point_seed, make_pack
+from warehouse_marl.train.checkpoint import (
+    read_summary,
+    restore_checkpoint,
+    resume_point,
+    run_status,
+    save_checkpoint,
+)
 from warehouse_marl.train.evaluate import evaluate
 from warehouse_marl.train.packing import check_pack, per_run, shared
 from warehouse_marl.train.progress import Progress
-from warehouse_marl.train.results import atomic_write_text, check_writable
+from warehouse_marl.train.results import RunLock, atomic_write_text, check_writable
+
+log = logging.getLogger("wmarl")
 
 
 @dataclasses.dataclass
@@ -51,27 +62,37 @@ def train_pack(
 ) -> list[dict]:
     """Train every run of `specs` (one pack) to its end, resuming where checkpoints exist.
 
-    `on_step(step)` is called after every env step (benchmarks time the loop with it).
+    Runs already done are skipped (their summaries are returned); each other run directory is
+    locked while it trains. `on_step(step)` is called after every env step (benchmarks time the
+    loop with it).
     """
     if not specs:
         return []
     for s in specs:
-        if int(s.cfg.train.total_steps) <= 0:
-            raise ValueError(f"train.total_steps must be > 0, got {s.cfg.train.total_steps}")
+        check_run_config(s.cfg)
     check_pack([s.cfg for s in specs])
-    starts: dict[int, list[tuple[RunSpec, dict | None]]] = {}
-    results = []
     for s in specs:
         check_writable(s.run_dir)
-        step, ckpt = resume_point(s.cfg, s.run_dir)
-        if step < 0:
-            print(f"wmarl: {s.run_dir} is already done")
-            results.append(ckpt["summary"])
-            continue
-        starts.setdefault(step, []).append((s, ckpt))
-    # runs of a pack step in lockstep: runs resuming from different steps train as separate packs
-    for group in starts.values():
-        results += _train_lockstep(group, progress, on_step)
+    results = []
+    with contextlib.ExitStack() as locks:
+        starts: dict[int, list[tuple[RunSpec, dict | None]]] = {}
+        for s in specs:
+            if run_status(s.cfg, s.run_dir) != "done":
+                locks.enter_context(RunLock(s.run_dir))
+            step, ckpt = resume_point(s.cfg, s.run_dir)  # under the lock: nobody else writes
+            if step < 0:
+                summary = read_summary(s.run_dir)
+                log.info(
+                    f"wmarl: {s.run_dir} is already done ({summary.get('step', '?')} steps):"
+                    " nothing to train. Raise train.total_steps to extend it, or pick another"
+                    f" seed=, run= or name= for a new run; results: wmarl plot {s.run_dir.parent}"
+                )
+                results.append(summary)
+                continue
+            starts.setdefault(step, []).append((s, ckpt))
+        # a pack steps in lockstep: runs resuming from different steps train as separate packs
+        for group in starts.values():
+            results += _train_lockstep(group, progress, on_step)
     return results
 
 
@@ -92,8 +113,11 @@ class Schedule(NamedTuple):
     eps_duration: list[int]
 
     @classmethod
-    def of(cls, cfgs: list[DictConfig]) -> Schedule:
+    def of(cls, cfgs: list[DictConfig], schedule_steps: list[int]) -> Schedule:
+        """`schedule_steps`: per run, the length its epsilon schedule spans (see RunLog)."""
         T = int(shared(cfgs, "train.total_steps"))
+        fractions = per_run(cfgs, "algo.eps_fraction", float)
+        durations = [max(1, int(f * n)) for f, n in zip(fractions, schedule_steps, strict=True)]
         return cls(
             total_steps=T,
             learning_starts=int(shared(cfgs, "algo.learning_starts")),
@@ -105,7 +129,7 @@ class Schedule(NamedTuple):
             checkpoint_every=int(shared(cfgs, "train.checkpoint_every")),
             eps_start=per_run(cfgs, "algo.eps_start", float),
             eps_end=per_run(cfgs, "algo.eps_end", float),
-            eps_duration=[max(1, int(f * T)) for f in per_run(cfgs, "algo.eps_fraction", float)],
+            eps_duration=durations,
         )
 
     def epsilon(self, t: int) -> list[float]:
@@ -125,13 +149,13 @@ def _train_lockstep(
     runs = [RunLog(s.cfg, s.run_dir, r) for r, s in enumerate(specs)]
     start = int(ckpts[0]["step"]) if ckpts[0] is not None else 0
     obs = _start(pack, runs, counters, ckpts, start)
-    sched = Schedule.of(pack.cfgs)
+    sched = Schedule.of(pack.cfgs, [run.schedule_steps for run in runs])
     cfg0 = specs[0].cfg
-    show = cfg0.train.progress if progress is None else progress
-    desc = f"{cfg0.name}: {pack.R} run(s)"
-    bar = Progress(pack.R * sched.total_steps, pack.R * start, desc, show)
-    rl_loop(pack, runs, counters, sched, obs, start, bar, on_step)
-    bar.close()
+    show_bar = bool(cfg0.train.progress if progress is None else progress)
+    every_s = float(cfg0.train.log_every_s)
+    report = Progress(runs, sched.total_steps, start, show_bar, every_s)
+    rl_loop(pack, runs, counters, sched, obs, start, report, on_step)
+    report.close()
     out = []
     for run in runs:
         run.close()
@@ -140,15 +164,20 @@ def _train_lockstep(
 
 
 def _start(pack: Pack, runs: list[RunLog], counters: Counters, ckpts, start: int) -> np.ndarray:
-    """Reset the simulator (or restore every run's checkpoint), open the files; first obs."""
+    """Reset the simulator (or restore every run's checkpoint), open the files; first obs.
+
+    config.yaml is written for a new run, and rewritten only when train.total_steps was raised.
+    """
     obs = pack.sim.reset(seed=[s.env for s in pack.seeds])
     if start > 0:
         for run, ckpt in zip(runs, ckpts, strict=True):
             restore_checkpoint(pack, run, counters, ckpt)
         obs = pack.sim.observe()
     for run, ckpt in zip(runs, ckpts, strict=True):
-        if ckpt is None:
-            atomic_write_text(run.run_dir / "config.yaml", OmegaConf.to_yaml(run.cfg, resolve=True))
+        cfg_path = run.run_dir / "config.yaml"
+        new_T = int(run.cfg.train.total_steps)
+        if ckpt is None or int(load_run_config(cfg_path).train.total_steps) != new_T:
+            atomic_write_text(cfg_path, OmegaConf.to_yaml(run.cfg, resolve=True))
         run.open(None if ckpt is None else ckpt["csv_bytes"])
         run.write_summary("running", start)
     return obs
@@ -161,7 +190,7 @@ def rl_loop(
     sched: Schedule,
     obs: np.ndarray,
     start: int,
-    bar: Progress,
+    report: Progress,
     on_step: Callable[[int], None] | None = None,
 ) -> None:
     """Steps `start`..T of every run of the pack: the whole of IQL, CleanRL's dqn.py order."""
@@ -189,17 +218,17 @@ def rl_loop(
 
         if info["done"].any():
             rewards.reset(info["done"])  # eq. 14's m advances for the runs whose episode ended
-            _end_episodes(runs, counters, info["done"], step, eps, bar)
+            _end_episodes(runs, counters, info["done"], step, eps, report)
         if step % sched.eval_every == 0 or step == T:
             _evaluate(pack, runs, sched, step)
         if step % sched.checkpoint_every == 0 or step == T:
             _checkpoint(pack, runs, counters, step, step == T, clock)
-        bar.update(pack.R)
+        report.step(step, eps)
         if on_step is not None:
             on_step(step)
 
 
-def _end_episodes(runs, counters: Counters, done, step: int, eps, bar: Progress) -> None:
+def _end_episodes(runs, counters: Counters, done, step: int, eps, report: Progress) -> None:
     """Write the episode rows of the runs whose episode ended, then zero their counters."""
     deliveries = []
     for run in runs:
@@ -209,7 +238,7 @@ def _end_episodes(runs, counters: Counters, done, step: int, eps, bar: Progress)
         run.episode += 1
         deliveries.append(int(counters.a["ep_deliv"][run.r].sum()))
         counters.reset(run.r)
-    bar.episodes(runs[0].episode, float(np.mean(deliveries)))
+    report.episodes(float(np.mean(deliveries)))
 
 
 def _evaluate(pack: Pack, runs: list[RunLog], sched: Schedule, step: int) -> None:

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
 
+from warehouse_marl.config import load_run_config
 from warehouse_marl.sim.render import record_episode
 from warehouse_marl.train.build import make_learner, make_sim
 from warehouse_marl.train.checkpoint import checkpoint_path, load_checkpoint
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    cfg = OmegaConf.load(cfg_path)
+    cfg = load_run_config(cfg_path)
     try:
         ckpt = load_checkpoint(ckpt_path)
     except ResultsError as e:

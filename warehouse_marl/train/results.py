@@ -1,20 +1,27 @@
 """Run directories: resolved config, tidy CSVs, summary and checkpoints, all written safely.
 
-Two rules keep results whole when a run is killed at any instant:
+Three rules keep results whole when a run is killed at any instant or started twice:
 - files that are rewritten (config, summary, checkpoint) go to a temporary file in the same
   directory, are fsync'd, then `os.replace`d over the old one, so a reader sees the old or the
   new file, never half of one;
 - CSVs are append-only, one `write` per episode, and every checkpoint records their byte lengths.
   Resuming truncates each CSV back to the length recorded with the checkpoint, so rows written after
-  it (which the resumed run will write again, identically) are neither lost nor duplicated.
+  it (which the resumed run will write again, identically) are neither lost nor duplicated;
+- one process at a time trains a run directory: `RunLock` holds an exclusive `fcntl.flock` on
+  `<run_dir>/.lock` while it trains. The kernel drops the lock when its process dies, so a lock
+  left by a killed process never blocks.
+Files are created with the permissions the umask gives (as `open` would), not mkstemp's 0600.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import io
 import json
 import os
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -40,10 +47,18 @@ class ResultsError(RuntimeError):
     """A results directory that cannot be used (unwritable, corrupt checkpoint, config clash)."""
 
 
+def _file_mode() -> int:
+    """0o666 minus the process umask: the mode `open` gives a new file."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, _file_mode())
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
@@ -117,11 +132,75 @@ class CsvLog:
 
 
 def check_writable(path: Path) -> None:
-    """Fail early, with one line, when a results directory cannot be created or written."""
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write_probe"
-        probe.write_text("ok")
-        probe.unlink()
-    except OSError as e:
-        raise ResultsError(f"results directory {path} is not writable: {e.strerror or e}") from e
+    """Fail early, with one line, when a results directory could not be created or written.
+
+    Creates nothing: the nearest existing ancestor must be a writable directory.
+    """
+    p = Path(os.path.abspath(path))
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    if not p.is_dir():
+        raise ResultsError(f"results directory {path} is not writable: {p} is not a directory")
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ResultsError(f"results directory {path} is not writable: no write access to {p}")
+
+
+class RunLock:
+    """An exclusive lock on a run directory (`with RunLock(run_dir): ...`), refused at once with a
+    one-line `ResultsError` while another process holds it.
+
+    The lock file is removed on release; a directory the lock created and nothing else wrote to is
+    removed with it, so a refused or failed start leaves nothing behind.
+    """
+
+    NAME = ".lock"
+
+    def __init__(self, run_dir: Path):
+        self.run_dir = Path(run_dir)
+        self.path = self.run_dir / self.NAME
+        self._fd: int | None = None
+        self._made: list[Path] = []
+
+    def acquire(self) -> RunLock:
+        missing = [p for p in (self.run_dir, *self.run_dir.parents) if not p.exists()]
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self._made = missing  # innermost first
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, _file_mode())
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as e:
+                holder = os.pread(fd, 200, 0).decode(errors="replace").strip()
+                os.close(fd)
+                if e.errno not in (errno.EAGAIN, errno.EACCES):
+                    raise
+                raise ResultsError(
+                    f"{self.run_dir} is being trained by another process ({holder or 'unknown'}):"
+                    " wait for it to finish or stop it"
+                ) from None
+            # the holder before us may have removed the file between our open and our lock
+            if os.path.exists(self.path) and os.stat(self.path).st_ino == os.fstat(fd).st_ino:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()} since {time.strftime('%Y-%m-%d %H:%M:%S')}".encode(), 0)
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        os.unlink(self.path)
+        os.close(self._fd)
+        self._fd = None
+        for d in self._made:  # directories this lock created, if still empty
+            try:
+                d.rmdir()
+            except OSError:
+                break
+
+    def __enter__(self) -> RunLock:
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()

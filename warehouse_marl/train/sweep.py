@@ -1,31 +1,56 @@
-"""Expanding `sweep.grid` into runs and cutting the runs into packs.
+"""Planning a sweep: axes, runs, run names and packs.
 
-A sweep is the cartesian product of the grid's axes (each axis a Hydra override key: a config group
-such as `algo`, or a value such as `seed` or `reward.lam`). Runs are ordered by the grid's key
-order, then cut into packs of `pack_size` that never mix layouts (a pack shares one vectorised
-simulator).
-Each pack is one job of Hydra's launcher, so any launcher (basic, joblib, submitit, ray) runs it.
+A sweep is the cartesian product of its axes: `sweep.grid` (the paper grid by default) with every
+axis given on the command line replacing or adding one (`key=a,b`, `key=range(0,5)`,
+`key=choice(a,b)`, `group=glob(*)`; any config key or group: `env`, `env.n_agents`, `algo.lr`,
+`reward.lam`, `train.total_steps`, ...). Runs are ordered by the axes' order.
+
+Packs: runs whose configs agree on every key of `packing.PACK_KEYS` can share one process; they
+are grouped in order of first appearance and cut into packs of `sweep.pack_size`. Each pack is one
+job of Hydra's launcher, so any launcher (basic, joblib, submitit, ray) runs it.
+
+Run names (`run_name`): `<algo>-<reward>[-<tag>...]-s<seed>`, one tag per swept axis (two or more
+values) whose value in this run differs from its preset's: `lr0.001` for `algo.lr=0.001`,
+`n_agents4`, `tiny` for `env=tiny`, `hidden32x32`; tags are sorted by key, and named by the full key
+when two swept keys share a last part (`env.max_steps100-reward.max_steps100`). Axes already in the
+name or the path (algo, reward, seed, name, run, results_dir) get no tag; a run given `run=...`
+keeps it. A value set once (`wmarl train algo.lr=0.001`) is not an axis: it keeps the plain name,
+so a changed config meets the run on disk and is refused with the keys that differ, and raising
+`train.total_steps` extends a finished run in place. Two planned runs never share a directory: the
+planner refuses a sweep whose names collide.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+import re
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-# keys that change what a pack must share; runs differing in these never go in one pack
-_ENV_KEYS = ("env", "env.layout", "env.n_agents", "env.max_steps", "env.sensor_range")
+from omegaconf import DictConfig, OmegaConf
+
+from warehouse_marl.config import cfg_value
+from warehouse_marl.train.packing import pack_signature
+
+GROUPS = ("algo", "env", "reward", "train")
+NEVER_TAGGED = ("algo", "reward", "seed", "name", "run", "results_dir", "sweep", "pack")
+
+Compose = Callable[[list[str]], DictConfig]
 
 
 class SweepError(ValueError):
-    """A sweep grid that cannot be expanded (empty axis, bad pack size)."""
+    """A sweep that cannot be planned (empty axis, bad pack size, colliding run names)."""
 
 
 def _override_value(v: Any) -> str:
+    if v is None:
+        return "null"
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, list | tuple):
         return "[" + ",".join(_override_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ",".join(f"{k}:{_override_value(x)}" for k, x in v.items()) + "}"
     return str(v)
 
 
@@ -48,43 +73,145 @@ def expand_grid(grid: Mapping[str, Sequence[Any]]) -> list[list[str]]:
     ]
 
 
-def make_packs(runs: list[list[str]], pack_size: int) -> list[list[list[str]]]:
-    """Cut runs into packs of at most `pack_size`, keeping runs of one env setting together."""
+def split_cli_overrides(
+    overrides: list[str], grid: Mapping[str, Sequence[Any]], config_loader: Any = None
+) -> tuple[list[str], dict[str, list[Any]]]:
+    """Move sweep overrides (`key=a,b`, `range`, `choice`, `glob`) and overrides of grid axes into
+    the grid.
+
+    `wmarl sweep seed=0,1,2 algo=ddqn` then means: the default grid with the seed axis replaced by
+    [0, 1, 2] and the algo axis by [ddqn]. Everything else (including `hydra/...` options) is
+    passed through unchanged to every run. `config_loader` lists group options for `glob`.
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create(config_loader=config_loader)
+    grid = {k: list(v) for k, v in grid.items()}
+    rest = []
+    for o in overrides:
+        if o.startswith(("hydra", "+hydra", "~", "sweep.", "-")) or "=" not in o:
+            rest.append(o)
+            continue
+        parsed = parser.parse_override(o)
+        key = parsed.key_or_group
+        if parsed.is_sweep_override():
+            if not parsed.is_discrete_sweep():
+                raise SweepError(f"{o}: only lists, range, choice and glob can be swept")
+            grid[key] = list(parsed.sweep_string_iterator())
+        elif key in grid:
+            grid[key] = [o.split("=", 1)[1]]
+        else:
+            rest.append(o)
+    return rest, grid
+
+
+def make_packs(
+    runs: list[list[str]], pack_size: int, compose: Compose | None = None
+) -> list[list[list[str]]]:
+    """Cut runs into packs of at most `pack_size`, keeping together runs that can share a pack
+    (equal `PACK_KEYS` in their composed configs; `compose`: overrides -> config)."""
+    if compose is None:
+        from warehouse_marl.config import compose_config as compose
+    return _cut([(pack_signature(compose(run)), run) for run in runs], pack_size)
+
+
+def _cut(items: list[tuple[str, Any]], pack_size: int) -> list[list[Any]]:
+    """Group (signature, item) pairs by signature in order of first appearance, then cut each
+    group into packs of at most `pack_size`."""
     if pack_size < 1:
         raise SweepError(f"sweep.pack_size must be >= 1, got {pack_size}")
-
-    def env_key(run: list[str]) -> tuple[str, ...]:
-        return tuple(o for o in run if o.split("=", 1)[0] in _ENV_KEYS)
-
-    groups: dict[tuple[str, ...], list[list[str]]] = {}
-    for run in runs:
-        groups.setdefault(env_key(run), []).append(run)
+    groups: dict[str, list[Any]] = {}
+    for sig, item in items:
+        groups.setdefault(sig, []).append(item)
     packs = []
     for members in groups.values():
         packs += [members[i : i + pack_size] for i in range(0, len(members), pack_size)]
     return packs
 
 
-def split_cli_overrides(
-    overrides: list[str], grid: Mapping[str, Sequence[Any]]
-) -> tuple[list[str], dict[str, list[Any]]]:
-    """Move `key=a,b,c` and `key=v` overrides of grid axes into the grid.
+# ---- run names ----------------------------------------------------------------------------------
 
-    `wmarl sweep seed=0,1,2 algo=ddqn` then means: the default grid with the seed axis replaced by
-    [0, 1, 2] and the algo axis by [ddqn]. Other comma lists also become axes. Everything else
-    (including `hydra/...` options) is passed through unchanged to every run.
-    """
-    grid = {k: list(v) for k, v in grid.items()}
-    rest = []
-    for o in overrides:
-        key, sep, val = o.partition("=")
-        if not sep or key.startswith(("hydra", "+hydra", "~", "sweep.")) or "(" in val:
-            rest.append(o)
-            continue
-        plain = key.lstrip("+")
-        is_list_literal = val.startswith("[")
-        if plain in grid or ("," in val and not is_list_literal):
-            grid[plain] = [v for v in val.split(",")] if not is_list_literal else [val]
-        else:
-            rest.append(o)
-    return rest, grid
+
+def _key(override: str) -> str:
+    return override.split("=", 1)[0].lstrip("+")
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, list | tuple):
+        return "x".join(_fmt(x) for x in v)
+    if isinstance(v, dict):
+        return "_".join(f"{k}{_fmt(x)}" for k, x in v.items())
+    return str(v)
+
+
+def _value_key(key: str) -> str:
+    """Where a key's value is read: a group choice by its preset's `name`."""
+    return f"{key}.name" if key in GROUPS else key
+
+
+def _taggable(key: str, swept: set[str]) -> bool:
+    return key in swept and key not in NEVER_TAGGED and key.split(".", 1)[0] != "hydra"
+
+
+def run_name(cfg: DictConfig, overrides: Sequence[str], swept: set[str], compose: Compose) -> str:
+    """`<algo>-<reward>[-<tag>...]-s<seed>` for a run composed from `overrides`, `swept` being the
+    keys of its sweep's axes with several values (module docstring); `compose` gives the presets'
+    values to compare with."""
+    choices = {_key(o): o.split("=", 1)[1] for o in overrides if _key(o) in GROUPS}
+    presets: dict[str, DictConfig] = {}
+
+    def preset_value(key: str) -> Any:
+        """The value `key` has in the preset the run picked (group keys: the default preset)."""
+        head = key.split(".", 1)[0]
+        opts = [f"{head}={choices[head]}"] if "." in key and head in choices else []
+        ident = " ".join(opts)
+        if ident not in presets:
+            presets[ident] = compose(opts)
+        return cfg_value(presets[ident], _value_key(key))
+
+    tags: dict[str, str] = {}
+    for key in sorted({_key(o) for o in overrides if "=" in o and not o.startswith("~")}):
+        value = cfg_value(cfg, _value_key(key))
+        if _taggable(key, swept) and value != preset_value(key):
+            tags[key] = _fmt(value)
+    leaves = [k.rsplit(".", 1)[-1] for k in tags]
+    parts = []
+    for k, v in tags.items():
+        leaf = k.rsplit(".", 1)[-1]
+        label = k if leaves.count(leaf) > 1 else leaf
+        parts.append(v if k in GROUPS else f"{label}{v}")
+    tag = "".join(f"-{p}" for p in parts)
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", f"{cfg.algo.name}-{cfg.reward.name}{tag}-s{cfg.seed}")
+
+
+def name_run(cfg: DictConfig, overrides: Sequence[str], swept: set[str], compose: Compose) -> None:
+    """Set `cfg.run` by `run_name`, unless the user chose it (`run=...`)."""
+    if any(_key(o) == "run" for o in overrides):
+        return
+    OmegaConf.update(cfg, "run", run_name(cfg, overrides, swept, compose))
+
+
+# ---- the plan -----------------------------------------------------------------------------------
+
+
+def plan_sweep(
+    base: list[str], grid: Mapping[str, Sequence[Any]], pack_size: int, compose: Compose
+) -> list[list[DictConfig]]:
+    """Every run of the sweep, composed (`base` + its axis values) and named, cut into packs."""
+    swept = {k for k, v in grid.items() if len(v) > 1}
+    runs = expand_grid(grid) if grid else [[]]
+    cfgs = []
+    for run in runs:
+        cfg = compose([*base, *run])
+        name_run(cfg, [*base, *run], swept, compose)
+        cfgs.append(cfg)
+    by_dir: dict[str, int] = {}
+    for i, c in enumerate(cfgs):
+        d = f"{c.results_dir}/{c.name}/{c.run}"
+        if d in by_dir:
+            a, b = " ".join(runs[by_dir[d]]), " ".join(runs[i])
+            raise SweepError(f"runs [{a}] and [{b}] would share the directory {d}: set run=...")
+        by_dir[d] = i
+    return _cut([(pack_signature(c), c) for c in cfgs], pack_size)

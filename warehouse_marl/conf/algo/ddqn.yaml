@@ -1,6 +1,6 @@
-# IQL with Double DQN (eq. 8): the same learner as dqn.yaml with one flag changed.
+# IQL with Double DQN (eq. 8): the DQN learner with one flag changed.
 defaults:
-  - dqn
+  - /schema/algo@_here_
   - _self_
 
 name: ddqn

@@ -5,11 +5,9 @@
 # Its task reward is then the individual sparse one (1 per delivery); set relationship=mixed to log
 # the paper's task scale.
 defaults:
-  - base_reward
+  - /schema/reward@_here_
   - _self_
 
 name: two_stage
 model: two_stage
 relationship: individual
-max_reward: 1.0
-max_steps: ${oc.select:env.max_steps,500}   # episode length, read by dual with switch=half_episode

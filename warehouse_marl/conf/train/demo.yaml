@@ -1,6 +1,6 @@
 # A few minutes on a laptop: shows the whole pipeline, not the paper's result.
 defaults:
-  - base_train
+  - /schema/train@_here_
   - _self_
 
 name: demo
@@ -8,6 +8,3 @@ total_steps: 30000
 eval_every: 10000
 eval_episodes: 2
 checkpoint_every: 10000
-device: cpu
-torch_threads: 1
-progress: true

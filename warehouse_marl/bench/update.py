@@ -11,8 +11,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from .dqn import BatchedDQN
-from .replay import BatchedReplay
+from warehouse_marl.agents.dqn import BatchedDQN
+from warehouse_marl.agents.replay import BatchedReplay
 
 
 @contextmanager
@@ -83,12 +83,21 @@ def bench_update(
         raise ValueError(f"K={K} is not a multiple of n_agents={n_agents}")
     R = K // n_agents
     with _threads(threads):
-        learner = BatchedDQN(R, n_agents, obs_dim, n_actions, list(range(R)), hidden=hidden,
-                             double=double, device=device)
+        learner = BatchedDQN(
+            R,
+            n_agents,
+            obs_dim,
+            n_actions,
+            list(range(R)),
+            hidden=hidden,
+            double=double,
+            device=device,
+        )
         rep = _filled_replay(R, n_agents, obs_dim, n_actions, replay_rows)
         rep.device = torch.device(device)
         rngs = [np.random.default_rng(r) for r in range(R)]
         if include_sample:
+
             def step() -> object:
                 return learner.update(rep.sample(batch, rngs))
         else:
