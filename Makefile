@@ -1,18 +1,25 @@
 # wmarl — one entry point for setup, tests, demo and the paper's reproduction.
-# CPU PyTorch by default (a local wheel on this machine); override for GPUs, e.g.
+# `make` installs $(TORCH) from the package index pip is configured with: the CPU-only build where
+# that index serves a CPU wheel, otherwise its default build. Pick another wheel with TORCH, e.g.
 #   make test TORCH="torch==2.13.0 --index-url https://download.pytorch.org/whl/cu124"
+# A changed TORCH reinstalls torch (its stamp file is named after the value).
 PYTHON ?= python3
 VENV   ?= .venv
 TORCH  ?= torch==2.13.0
 PY     := $(VENV)/bin/python
 WMARL  := $(VENV)/bin/wmarl
 STAMP  := $(VENV)/.installed
+TORCH_STAMP := $(VENV)/.torch-$(shell printf '%s' '$(TORCH)' | cksum | cut -d' ' -f1)
 
 .PHONY: install test test-slow lint demo reproduce bench clean
 
-$(STAMP): pyproject.toml
+$(TORCH_STAMP):
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q $(TORCH)
+	rm -f $(VENV)/.torch-*
+	touch $@
+
+$(STAMP): pyproject.toml $(TORCH_STAMP)
 	$(PY) -m pip install -q -e '.[dev]'
 	touch $(STAMP)
 

@@ -43,8 +43,15 @@ def train(seeds: list[int], steps: int, out: Path) -> None:
             raise SystemExit("seeds 0-4 are the report's: tune on other seeds")
         for name, overrides in CANDIDATES.items():
             cfg = compose_config(
-                ["algo=dqn", *overrides, f"seed={s}", f"results_dir={out.parent}",
-                 f"name={out.name}", f"run={name}-s{s}", f"train.total_steps={steps}"]
+                [
+                    "algo=dqn",
+                    *overrides,
+                    f"seed={s}",
+                    f"results_dir={out.parent}",
+                    f"name={out.name}",
+                    f"run={name}-s{s}",
+                    f"train.total_steps={steps}",
+                ]
             )
             specs.append(RunSpec(cfg, out / cfg.run))
     train_pack(specs)

@@ -85,6 +85,7 @@ class SweepConfig:
         }
     )
     pack_size: int = 20  # runs trained together in one process (1 = one run per launcher job)
+    plan: str | None = None  # set by `wmarl sweep` for its launcher jobs: the planned runs
 
 
 @dataclass
@@ -149,6 +150,8 @@ def _in_range(cfg: Any, key: str, lo: float, hi: float, lo_open=False, hi_open=F
     v = cfg_value(cfg, key)
     ok = _is_num(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
     if not ok:
+        if math.isinf(hi):
+            raise ConfigError(f"{key} = {v!r}: must be {'>' if lo_open else '>='} {lo:g}")
         lb, rb = "(" if lo_open else "[", ")" if hi_open else "]"
         raise ConfigError(f"{key} = {v!r}: must be in {lb}{lo:g}, {hi:g}{rb}")
 

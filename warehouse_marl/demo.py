@@ -65,5 +65,5 @@ def main(argv: list[str] | None = None) -> int:
         pl = BFSPlanner(one, seed=args.seed)
         record_episode(one, lambda obs: pl.act(), args.gif, steps=args.steps, seed=args.seed)
         print(f"wrote {args.gif}")
-    print("\nnext: `wmarl train train=demo` trains IQL here; `make test` runs the test suite")
+    print("\nnext: `wmarl train train=demo seed=5` trains IQL here; `make test` runs the tests")
     return 0

@@ -19,7 +19,14 @@ from omegaconf import DictConfig, OmegaConf
 from warehouse_marl.config import compose_config, config_warnings, register_configs
 from warehouse_marl.train.build import check_run_config
 from warehouse_marl.train.results import check_writable
-from warehouse_marl.train.sweep import name_run, plan_sweep, split_cli_overrides
+from warehouse_marl.train.sweep import (
+    decode_plan,
+    encode_plan,
+    name_run,
+    plan_packs,
+    split_cli_overrides,
+    sweep_runs,
+)
 
 register_configs()
 
@@ -53,12 +60,16 @@ def _compose(overrides: list[str]) -> DictConfig:
 def _job_overrides() -> list[str]:
     from hydra.core.hydra_config import HydraConfig
 
-    return [o for o in HydraConfig.get().overrides.task if not o.startswith("pack=")]
+    job = ("pack=", "sweep.plan=")
+    return [o for o in HydraConfig.get().overrides.task if not o.startswith(job)]
 
 
 def _job_pack(cfg: DictConfig) -> list[DictConfig]:
-    grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True)
-    packs = plan_sweep(_job_overrides(), grid, int(cfg.sweep.pack_size), _compose)
+    """The runs of this launcher job: pack `cfg.pack` of the plan `wmarl sweep` made."""
+    if cfg.sweep.plan is None:
+        raise ValueError("pack= is set by wmarl sweep for its launcher jobs; use wmarl sweep")
+    runs, swept = decode_plan(cfg.sweep.plan)
+    packs = plan_packs(_job_overrides(), runs, swept, int(cfg.sweep.pack_size), _compose)
     if not 0 <= cfg.pack < len(packs):
         raise ValueError(f"pack={cfg.pack} does not exist: this sweep has {len(packs)} packs")
     return packs[cfg.pack]
@@ -105,17 +116,23 @@ def split_argv(argv: list[str]) -> tuple[list[str], list[str]]:
 
 def error_line(e: BaseException) -> str:
     """One line for a composition or config error (Hydra's messages span several lines)."""
-    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    text = str(e)
+    if e.__cause__ is not None and str(e.__cause__) not in text:
+        text += "\n" + str(e.__cause__)
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     keep = [
         ln
         for ln in lines
-        if not ln.startswith(("full_key:", "object_type", "Config search path", "provider="))
+        if not ln.startswith(("full_key:", "object_type", "reference_type", "Config search path"))
+        and not ln.startswith("provider=")
         and not ln.startswith("To append to your config")
     ]
     if any(ln.startswith("Available options") for ln in keep):
         i = next(i for i, ln in enumerate(keep) if ln.startswith("Available options"))
         keep = [*keep[:i], f"{keep[i].rstrip(':')}: {', '.join(keep[i + 1 :])}"]
-    return ": ".join(keep) if keep else type(e).__name__
+    return (
+        " ".join(ln if ln[-1] in ".:" else f"{ln}:" for ln in keep).rstrip(":") or type(e).__name__
+    )
 
 
 def _config_errors() -> tuple[type[BaseException], ...]:
@@ -185,7 +202,8 @@ def sweep_argv(argv: list[str], default_grid: bool = True) -> tuple[list[str], l
         grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True) if default_grid else {}
         rest, grid = split_cli_overrides(overrides, grid, loader)
         base = [o for o in rest if not o.startswith(("hydra/", "hydra.", "+hydra", "-"))]
-        packs = plan_sweep(base, grid, int(cfg.sweep.pack_size), _compose)
+        runs, swept = sweep_runs(grid)
+        packs = plan_packs(base, runs, swept, int(cfg.sweep.pack_size), _compose)
         for pack in packs:
             for c in pack:
                 check_run_config(c)
@@ -198,11 +216,10 @@ def sweep_argv(argv: list[str], default_grid: bool = True) -> tuple[list[str], l
     print(f"wmarl sweep: {n_runs} runs in {len(packs)} pack(s) of <= {cfg.sweep.pack_size}")
     for i, pack in enumerate(packs):
         print(f"  pack {i}: {', '.join(c.run for c in pack)}")
-    axes = ",".join(f"{k}:[{','.join(str(v) for v in vals)}]" for k, vals in grid.items())
     return [
         *flags,
         "--multirun",
         f"pack={','.join(str(i) for i in range(len(packs)))}",
-        f"sweep.grid={{{axes}}}",
+        f"sweep.plan={encode_plan(runs, swept)}",
         *rest,
     ], packs

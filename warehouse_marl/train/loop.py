@@ -159,6 +159,8 @@ def _train_lockstep(
     out = []
     for run in runs:
         run.close()
+        if start == sched.total_steps:  # nothing left to step: no final checkpoint wrote it
+            run.write_summary("done", start)
         out.append(run.summary("done", sched.total_steps))
     return out
 
@@ -177,7 +179,9 @@ def _start(pack: Pack, runs: list[RunLog], counters: Counters, ckpts, start: int
         cfg_path = run.run_dir / "config.yaml"
         new_T = int(run.cfg.train.total_steps)
         if ckpt is None or int(load_run_config(cfg_path).train.total_steps) != new_T:
-            atomic_write_text(cfg_path, OmegaConf.to_yaml(run.cfg, resolve=True))
+            cfg = run.cfg.copy()
+            cfg.sweep.plan = None  # the whole sweep's plan: not this run's config
+            atomic_write_text(cfg_path, OmegaConf.to_yaml(cfg, resolve=True))
         run.open(None if ckpt is None else ckpt["csv_bytes"])
         run.write_summary("running", start)
     return obs

@@ -22,7 +22,9 @@ planner refuses a sweep whose names collide.
 
 from __future__ import annotations
 
+import base64
 import itertools
+import json
 import re
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -92,7 +94,7 @@ def split_cli_overrides(
         if o.startswith(("hydra", "+hydra", "~", "sweep.", "-")) or "=" not in o:
             rest.append(o)
             continue
-        parsed = parser.parse_override(o)
+        parsed = parser.parse_overrides([o])[0]
         key = parsed.key_or_group
         if parsed.is_sweep_override():
             if not parsed.is_discrete_sweep():
@@ -196,12 +198,18 @@ def name_run(cfg: DictConfig, overrides: Sequence[str], swept: set[str], compose
 # ---- the plan -----------------------------------------------------------------------------------
 
 
-def plan_sweep(
-    base: list[str], grid: Mapping[str, Sequence[Any]], pack_size: int, compose: Compose
-) -> list[list[DictConfig]]:
-    """Every run of the sweep, composed (`base` + its axis values) and named, cut into packs."""
-    swept = {k for k, v in grid.items() if len(v) > 1}
+def sweep_runs(grid: Mapping[str, Sequence[Any]]) -> tuple[list[list[str]], set[str]]:
+    """The runs of a sweep (each its axis overrides) and its swept keys (axes with several
+    values); an empty grid is one run."""
     runs = expand_grid(grid) if grid else [[]]
+    swept = {k for k, v in grid.items() if len({_override_value(x) for x in v}) > 1}
+    return runs, swept
+
+
+def plan_packs(
+    base: list[str], runs: list[list[str]], swept: set[str], pack_size: int, compose: Compose
+) -> list[list[DictConfig]]:
+    """Every run composed (`base` + its overrides) and named, cut into packs."""
     cfgs = []
     for run in runs:
         cfg = compose([*base, *run])
@@ -215,3 +223,16 @@ def plan_sweep(
             raise SweepError(f"runs [{a}] and [{b}] would share the directory {d}: set run=...")
         by_dir[d] = i
     return _cut([(pack_signature(c), c) for c in cfgs], pack_size)
+
+
+def encode_plan(runs: list[list[str]], swept: set[str]) -> str:
+    """The planned runs as one command-line value for the launcher jobs (`sweep.plan=...`):
+    base64 of JSON, so no character of an override needs quoting on the way."""
+    raw = json.dumps({"runs": runs, "swept": sorted(swept)}, separators=(",", ":"))
+    return "plan" + base64.urlsafe_b64encode(raw.encode()).decode().rstrip("=")
+
+
+def decode_plan(value: str) -> tuple[list[list[str]], set[str]]:
+    b64 = value.removeprefix("plan")
+    data = json.loads(base64.urlsafe_b64decode(b64 + "=" * (-len(b64) % 4)))
+    return [list(r) for r in data["runs"]], set(data["swept"])

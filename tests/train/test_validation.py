@@ -1,0 +1,71 @@
+"""Bad input is refused before anything is created: exit 2, one line naming the key, no traceback.
+
+The commands run in-process through `warehouse_marl.cli.main` (the same code path as the `wmarl`
+script, without a Python start-up per case); test_cli_errors.py covers the subprocess path.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from warehouse_marl.cli import main
+
+# (overrides, what the one-line message must name)
+BAD = [
+    (["algo.lr=-1"], "algo.lr"),
+    (["algo.gamma=1.5"], "algo.gamma"),
+    (["algo.eps_end=2"], "algo.eps_end"),
+    (["algo.tau=5"], "algo.tau"),
+    (["train.eval_episodes=-1"], "train.eval_episodes"),
+    (["algo.batch_size=0"], "algo.batch_size"),
+    (["algo.buffer_size=0"], "algo.buffer_size"),
+    (["algo.train_freq=0"], "algo.train_freq"),
+    (["algo.target_update=0"], "algo.target_update"),
+    (["train.eval_every=0"], "train.eval_every"),
+    (["train.checkpoint_every=0"], "train.checkpoint_every"),
+    (["+trian.total_steps=100"], "trian"),
+    (["+algo.lrr=0.1"], "algo.lrr"),
+    (["reward=base_reward"], "reward"),
+    (["env=base_env"], "env"),
+    (["seed=-1"], "seed"),
+    (["algo.eps_start=0.01", "algo.eps_end=0.2"], "algo.eps_end"),  # eps_end <= eps_start
+    (["algo.batch_size=64", "algo.buffer_size=32"], "algo.batch_size"),
+    (["reward.lam=1.5"], "reward.lam"),
+    (["env.layout=nonsense"], "env"),
+    (["env.n_agents=0"], "env.n_agents"),
+    (["train.device=gpu"], "train.device"),
+]
+
+
+def _one_error_line(err: str, key: str) -> None:
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("wmarl: error:") and key in lines[0], lines[0]
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(("overrides", "key"), BAD)
+def test_bad_train_input_is_one_line_naming_the_key(tmp_path, capsys, overrides, key):
+    code = main(["train", *overrides, f"results_dir={tmp_path}"])
+    assert code == 2
+    _one_error_line(capsys.readouterr().err, key)
+    assert list(tmp_path.iterdir()) == []  # nothing created
+
+
+@pytest.mark.parametrize(
+    ("override", "key"), [("algo.lr=-1,0.1", "algo.lr"), ("+algo.lrr=0.1", "algo.lrr")]
+)
+def test_bad_sweep_input_is_refused_before_any_run(tmp_path, capsys, override, key):
+    code = main(["sweep", override, "seed=0", f"results_dir={tmp_path}"])
+    assert code == 2
+    _one_error_line(capsys.readouterr().err, key)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_that_learns_nothing_gets_a_warning(tmp_path, capsys):
+    code = main(["train", "--cfg", "job", "train.total_steps=500", f"results_dir={tmp_path}"])
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "wmarl: warning: algo.learning_starts = 10000 >= train.total_steps = 500" in err
+    assert "nothing will be learnt" in err
+    assert list(tmp_path.iterdir()) == []
