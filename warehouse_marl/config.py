@@ -1,7 +1,7 @@
 """The run config: dataclass schemas behind the Hydra groups, their ranges, and config comparison.
 
 Every default lives here, once, with its source; a group's YAML file (`conf/<group>/*.yaml`) starts
-from its schema (`defaults: [/schema/<group>@_here_, _self_]`) and sets only what that preset
+from its schema (`defaults: [/<group>_schema@_here_, _self_]`) and sets only what that preset
 changes. The reward group's schema lives with the reward models (`warehouse_marl.rewards.config`).
 Hydra refuses a typo'd key or a wrong type with its own message; `validate_run_config` refuses the
 rest (values out of range, `+key` additions) with one line naming the key.
@@ -103,7 +103,8 @@ class RunConfig:
     pack: int | None = None  # set by `wmarl sweep` on each launcher job
 
 
-# keys that may change between a run and its resumption without changing its numbers
+# keys that may change between a run and its resumption without changing its numbers (the output,
+# the thread count, the sweep around it, where its directory lives)
 VOLATILE_KEYS = (
     "train.progress",
     "train.log_every_s",
@@ -112,6 +113,8 @@ VOLATILE_KEYS = (
     "resume",
     "sweep",
     "results_dir",
+    "name",
+    "run",
 )
 # keys renamed since results were written: committed config.yaml files are read through this
 LEGACY_KEYS = {"env.sim_reward": "env.reward_type"}
@@ -328,14 +331,14 @@ def compose_config(overrides: list[str] | None = None):
 
 def register_configs() -> None:
     """Put the schemas in Hydra's ConfigStore (idempotent), outside the selectable groups: the
-    group files extend `schema/<group>`, so `algo=...` lists only real presets."""
+    group files extend `<group>_schema`, so `algo=...` lists only real presets."""
     from hydra.core.config_store import ConfigStore
 
     from warehouse_marl.rewards.config import register_configs as register_reward
 
     cs = ConfigStore.instance()
     cs.store(name="base_config", node=RunConfig)
-    cs.store(group="schema", name="algo", node=AlgoConfig)
-    cs.store(group="schema", name="env", node=EnvConfig)
-    cs.store(group="schema", name="train", node=TrainConfig)
+    cs.store(name="algo_schema", node=AlgoConfig)
+    cs.store(name="env_schema", node=EnvConfig)
+    cs.store(name="train_schema", node=TrainConfig)
     register_reward(cs)

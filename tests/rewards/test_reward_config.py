@@ -154,7 +154,7 @@ def test_dual_file_is_the_paper_setting(store):
 def test_schema_refuses_a_typo_key(store, tmp_path):
     (tmp_path / "reward").mkdir()
     (tmp_path / "reward" / "typo.yaml").write_text(
-        "# @package reward\ndefaults:\n  - /schema/reward@_here_\n  - _self_\n\n"
+        "# @package reward\ndefaults:\n  - /reward_schema@_here_\n  - _self_\n\n"
         "name: typo\nlamda: 0.9\n"
     )
     with initialize_config_dir(config_dir=str(tmp_path), version_base="1.3"):

@@ -66,3 +66,15 @@ def test_make_reinstalls_torch_when_torch_changes(tmp_path):
     assert make("torch==2.13.0") == ["-m pip install -q torch==2.13.0", editable]
     assert make("torch==2.13.0") == []  # up to date
     assert make("torch==2.13.0+cpu") == ["-m pip install -q torch==2.13.0+cpu", editable]
+
+
+def test_the_readme_planner_figure_is_what_wmarl_demo_prints(capsys):
+    from warehouse_marl.demo import main as demo_main
+
+    assert demo_main([]) == 0
+    out = capsys.readouterr().out
+    planner = re.search(r"\| BFS planner \| ([\d.]+) \|", out).group(1)
+    rand = re.search(r"\| random \| ([\d.]+) \|", out).group(1)
+    text = " ".join((ROOT / "README.md").read_text().split())
+    assert f"planner delivers {planner} pods per 500-step episode" in text
+    assert f"a random team {rand}" in text

@@ -109,3 +109,19 @@ def test_per_run_epsilon_and_gamma_in_a_pack_equal_the_run_alone(cfg_factory):
     for f in ("episodes.csv", "eval.csv"):
         a = (Path(alone.results_dir) / "alone" / alone.run / f).read_text()
         assert (Path(alone.results_dir) / "pack" / "x" / f).read_text() == a
+
+
+@pytest.mark.parametrize(
+    ("axis", "names"),
+    [
+        ("env=tiny,paper-compact", ["dqn-dual-tiny-s0", "dqn-dual-paper-compact-s0"]),
+        ("env.n_agents=2,4", ["dqn-dual-s0", "dqn-dual-n_agents4-s0"]),
+        (
+            "train.total_steps=1000,2000",
+            ["dqn-dual-total_steps1000-s0", "dqn-dual-total_steps2000-s0"],
+        ),
+    ],
+)
+def test_the_issue_commands_sweep_and_split_packs(tmp_path, axis, names):
+    packs = _plan(tmp_path, axis, "seed=0", "algo=dqn", "reward=dual")
+    assert _names(packs) == [[n] for n in names]  # each of these keys is one a pack shares

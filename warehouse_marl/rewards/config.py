@@ -102,12 +102,12 @@ _MAX_STEPS_FROM_ENV = "${oc.select:env.max_steps,500}"
 
 
 def register_configs(cs: Any) -> None:
-    """Store the schema as `schema/reward`, which the group YAMLs extend (`defaults:
-    [/schema/reward@_here_]`); it is not a selectable `reward=` option.
+    """Store the schema as `reward_schema`, which the group YAMLs extend (`defaults:
+    [/reward_schema@_here_]`); it is not a selectable `reward=` option.
 
     `cs` is Hydra's `ConfigStore.instance()`; it is passed in so this module needs no Hydra import.
     """
-    cs.store(group="schema", name="reward", node=RewardConfig(max_steps=_MAX_STEPS_FROM_ENV))
+    cs.store(name="reward_schema", node=RewardConfig(max_steps=_MAX_STEPS_FROM_ENV))
 
 
 def coerce_config(cfg: RewardConfig | Mapping[str, Any]) -> RewardConfig:

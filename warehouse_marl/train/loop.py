@@ -200,7 +200,7 @@ def rl_loop(
     """Steps `start`..T of every run of the pack: the whole of IQL, CleanRL's dqn.py order."""
     sim, learner, replay, rewards = pack.sim, pack.learner, pack.replay, pack.rewards
     T = sched.total_steps
-    clock = [time.perf_counter()]
+    since = time.perf_counter()  # wall time is counted from checkpoint to checkpoint
     for t in range(start, T):
         eps = sched.epsilon(t)
         actions = learner.act(obs, eps, pack.act_rngs)  # epsilon-greedy, per run and robot
@@ -226,7 +226,7 @@ def rl_loop(
         if step % sched.eval_every == 0 or step == T:
             _evaluate(pack, runs, sched, step)
         if step % sched.checkpoint_every == 0 or step == T:
-            _checkpoint(pack, runs, counters, step, step == T, clock)
+            since = _checkpoint(pack, runs, counters, step, step == T, since)
         report.step(step, eps)
         if on_step is not None:
             on_step(step)
@@ -257,11 +257,11 @@ def _evaluate(pack: Pack, runs: list[RunLog], sched: Schedule, step: int) -> Non
         run.eval_csv.write_rows(rows)
 
 
-def _checkpoint(pack, runs, counters, step: int, done: bool, clock: list[float]) -> None:
-    """Every run's checkpoint and summary, with the wall time since the last one."""
+def _checkpoint(pack, runs, counters, step: int, done: bool, since: float) -> float:
+    """Every run's checkpoint and summary, with the wall time since `since` (returns now)."""
     now = time.perf_counter()
     for run in runs:
-        run.wall_s += now - clock[0]
-    clock[0] = now
+        run.wall_s += now - since
     for run in runs:
         save_checkpoint(pack, run, counters, step, done)
+    return now

@@ -1,6 +1,6 @@
 # IQL with Double DQN (eq. 8): the DQN learner with one flag changed.
 defaults:
-  - /schema/algo@_here_
+  - /algo_schema@_here_
   - _self_
 
 name: ddqn

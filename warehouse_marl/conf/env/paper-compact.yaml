@@ -1,6 +1,6 @@
 # A 7 x 8 variant of the paper layout (same 15 pods, denser reward): quick experiments.
 defaults:
-  - /schema/env@_here_
+  - /env_schema@_here_
   - _self_
 
 name: paper-compact

@@ -6,7 +6,7 @@
 # The segment tables RM1_DEFAULT / RM2_DEFAULT are OUR reconstruction (Figure 11 is not in the
 # text), chosen on tuning seeds 100-103: see that module's docstring.
 defaults:
-  - /schema/reward@_here_
+  - /reward_schema@_here_
   - _self_
 
 name: dual

@@ -6,7 +6,7 @@
 # runs across relationships by deliveries; reward=sparse reward.relationship=cooperative is its
 # baseline.
 defaults:
-  - /schema/reward@_here_
+  - /reward_schema@_here_
   - _self_
 
 name: dual_cooperative

@@ -4,7 +4,7 @@
 # Its table is SEGMENTED_DEFAULT (warehouse_marl/rewards/config.py; OUR choice, the paper gives
 # none); the deliver value is a team pot split by the mixed relationship.
 defaults:
-  - /schema/reward@_here_
+  - /reward_schema@_here_
   - _self_
 
 name: segmented

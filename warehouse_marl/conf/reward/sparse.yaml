@@ -3,7 +3,7 @@
 # the mixed relationship (eq. 12-13, w = 0.6, max_reward = 1: achiever 0.6, the other robot 0.4).
 # This is also the `task` reward every model logs.
 defaults:
-  - /schema/reward@_here_
+  - /reward_schema@_here_
   - _self_
 
 name: sparse

@@ -5,7 +5,7 @@
 # Its task reward is then the individual sparse one (1 per delivery); set relationship=mixed to log
 # the paper's task scale.
 defaults:
-  - /schema/reward@_here_
+  - /reward_schema@_here_
   - _self_
 
 name: two_stage

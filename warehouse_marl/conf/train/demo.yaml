@@ -1,6 +1,6 @@
 # A few minutes on a laptop: shows the whole pipeline, not the paper's result.
 defaults:
-  - /schema/train@_here_
+  - /train_schema@_here_
   - _self_
 
 name: demo

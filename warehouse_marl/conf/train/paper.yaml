@@ -1,7 +1,7 @@
 # Paper scale: the schema's defaults (warehouse_marl/config.py TrainConfig), 1M env steps per run
 # (the x axis of Figures 12-17).
 defaults:
-  - /schema/train@_here_
+  - /train_schema@_here_
   - _self_
 
 name: paper
