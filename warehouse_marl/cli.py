@@ -4,6 +4,7 @@ wmarl train algo=ddqn reward=dual seed=3     one run (any Hydra override; -m: a 
 wmarl sweep [seed=0,1 algo.lr=1e-3,1e-4]     the paper grid and any axes, packed; Hydra multirun
 wmarl plot results/<sweep>                    figures, summary.csv/.md (and report.md)
 wmarl bench env|train                         throughput against baselines, side by side
+wmarl eval <run_dir> [--episodes N]           score a trained policy (from its policy.pt)
 wmarl render <run_dir>                        GIF of the trained greedy policy
 wmarl demo                                    a scripted robot team in the paper layout
 wmarl reproduce [--demo]                      the paper grid, then plots and report.md
@@ -50,6 +51,10 @@ def main(argv: list[str] | None = None) -> int:
             from warehouse_marl.bench import main as bench_main
 
             return bench_main(rest)
+        if cmd == "eval":
+            from warehouse_marl.train.eval_cli import main as eval_main
+
+            return eval_main(rest)
         if cmd == "render":
             from warehouse_marl.train.render import main as render_main
 

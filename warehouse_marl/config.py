@@ -54,6 +54,14 @@ class AlgoConfig:
     loss: str = "mse"  # eq. 5 (squared TD error); "huber" as an option
     max_grad_norm: float = 10.0  # EPyMARL grad_norm_clip 10, per network
     share_params: bool = False  # IQL: one network per robot; true: one per run, shared by robots
+    # options beyond the paper (all off in dqn / ddqn); sources in conf/algo/*_plus.yaml
+    n_step: int = 1  # n-step return in eq. 7 / 8 (1 = the paper's one-step target)
+    dueling: bool = False  # dueling head Q = V + A - mean A (Wang et al. 2016)
+    layer_norm: bool = False  # LayerNorm after each hidden layer (Ba et al. 2016)
+    agent_id: bool = False  # one-hot robot index appended to the observation (EPyMARL)
+    normalize_obs: bool = False  # coordinates scaled to [0, 1] (the other features are 0/1)
+    adam_eps: float = 1e-8  # torch's Adam default
+    action_gap: float = 0.0  # advantage learning alpha (Bellemare et al. 2016); 0 = off
 
 
 @dataclass
@@ -69,6 +77,7 @@ class TrainConfig:
     torch_threads: int = 1  # one core per pack: packs, not threads, use the other cores
     progress: bool = True  # tqdm bar on a terminal
     log_every_s: float = 60.0  # seconds between progress lines in train.log (and off a terminal)
+    tensorboard: bool = False  # also log the CSVs' scalars to TensorBoard (train/tensorboard.py)
 
 
 @dataclass
@@ -97,7 +106,7 @@ class RunConfig:
     sweep: SweepConfig = field(default_factory=SweepConfig)
     seed: int = 0
     name: str = "${train.name}"  # results/<name>/<run>: a sweep is one name
-    run: str = "${algo.name}-${reward.name}-s${seed}"  # the CLI adds swept and changed keys
+    run: str = "${algo.name}-${reward.name}-s${seed}"  # a sweep adds its swept keys (sweep.py)
     results_dir: str = "results"
     resume: bool = True
     pack: int | None = None  # set by `wmarl sweep` on each launcher job
@@ -108,6 +117,7 @@ class RunConfig:
 VOLATILE_KEYS = (
     "train.progress",
     "train.log_every_s",
+    "train.tensorboard",
     "train.torch_threads",
     "pack",
     "resume",
@@ -195,6 +205,9 @@ def _check_algo(cfg: Any) -> None:
     for key in ("batch_size", "buffer_size", "train_freq", "target_update"):
         _int_at_least(cfg, f"algo.{key}", 1)
     _int_at_least(cfg, "algo.learning_starts", 0)
+    _int_at_least(cfg, "algo.n_step", 1)
+    _in_range(cfg, "algo.adam_eps", 0, math.inf, lo_open=True, hi_open=True)
+    _in_range(cfg, "algo.action_gap", 0, 1)
     if cfg.algo.batch_size > cfg.algo.buffer_size:
         raise ConfigError(
             f"algo.batch_size = {cfg.algo.batch_size}: must be <= algo.buffer_size = "

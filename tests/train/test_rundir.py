@@ -136,3 +136,25 @@ def test_two_processes_on_one_run_dir(tmp_path, small_overrides):
     ep = pd.read_csv(run_dir / "episodes.csv")
     assert len(ep) == 30 * 2 and not ep.duplicated(["episode", "agent"]).any()
     assert not (run_dir / ".lock").exists()
+
+
+def test_files_written_before_the_env_reward_type_rename_still_work(cfg_factory, caplog):
+    """Committed config.yaml (and policy.pt) files say `env.sim_reward`: they are read as
+    `env.reward_type` (config.LEGACY_KEYS), never rewritten."""
+    from warehouse_marl.train.policy import load_policy
+
+    cfg = cfg_factory("train.total_steps=200")
+    train_pack([_spec(cfg)])
+    run_dir = _spec(cfg).run_dir
+    old = (run_dir / "config.yaml").read_text().replace("reward_type:", "sim_reward:")
+    (run_dir / "config.yaml").write_text(old)
+    with caplog.at_level("INFO", logger="wmarl"):
+        train_pack([_spec(cfg_factory("train.total_steps=200"))])
+    assert "already done" in caplog.text
+    assert (run_dir / "config.yaml").read_text() == old
+    from warehouse_marl.train import safe_io
+
+    obj = safe_io.load(run_dir / "policy.pt")
+    obj["config"] = obj["config"].replace("reward_type:", "sim_reward:")
+    safe_io.save(run_dir / "policy.pt", obj)
+    assert load_policy(run_dir).make_sim(1).reward_type == "individual"

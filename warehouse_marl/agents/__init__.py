@@ -5,10 +5,11 @@ from .dqn import (
     BatchedAdam,
     BatchedDQN,
     UpdateStats,
+    advantage_gap,
     clip_rows_,
+    n_step_return,
     row_norm,
     td_loss,
-    td_loss_grad,
     td_target,
 )
 from .explore import linear_epsilon, select_actions
@@ -17,16 +18,17 @@ from .replay import BatchedReplay
 
 __all__ = [
     "BatchedAdam",
+    "advantage_gap",
     "BatchedDQN",
     "BatchedQNet",
     "BatchedReplay",
     "UpdateStats",
     "clip_rows_",
+    "n_step_return",
     "linear_epsilon",
     "network_seeds",
     "row_norm",
     "select_actions",
     "td_loss",
-    "td_loss_grad",
     "td_target",
 ]

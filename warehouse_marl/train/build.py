@@ -76,13 +76,27 @@ def make_learner(
         hidden=list(shared(cfgs, "algo.hidden")),
         lr=per_run(cfgs, "algo.lr", float),
         gamma=per_run(cfgs, "algo.gamma", float),
+        action_gap=per_run(cfgs, "algo.action_gap", float),
         double=per_run(cfgs, "algo.double", bool),
         loss=str(shared(cfgs, "algo.loss")),
         max_grad_norm=per_run(cfgs, "algo.max_grad_norm", float),
         tau=float(shared(cfgs, "algo.tau")),
         share_params=bool(shared(cfgs, "algo.share_params")),
+        agent_id=bool(shared(cfgs, "algo.agent_id")),
+        dueling=bool(shared(cfgs, "algo.dueling")),
+        layer_norm=bool(shared(cfgs, "algo.layer_norm")),
+        adam_eps=float(shared(cfgs, "algo.adam_eps")),
+        input_scale=obs_scale(env) if shared(cfgs, "algo.normalize_obs") else None,
         device=device,
     )
+
+
+def obs_scale(env: VecWarehouse) -> np.ndarray:
+    """Per-feature input scale putting RWARE's absolute x, y (features 0, 1) in [0, 1]; every
+    other feature is a 0/1 flag."""
+    scale = np.ones(env.obs_dim, np.float32)
+    scale[0], scale[1] = 1.0 / max(1, env.width - 1), 1.0 / max(1, env.height - 1)
+    return scale
 
 
 def make_replay(
@@ -140,6 +154,12 @@ class RewardGroups:
         return copy.deepcopy(self)
 
 
+def make_rewards(cfgs: Sequence[DictConfig], sim: VecWarehouse) -> RewardGroups:
+    """The runs' reward models (`switch=half_training` needs a run's number of episodes)."""
+    total_episodes = math.ceil(int(shared(cfgs, "train.total_steps")) / sim.max_steps)
+    return RewardGroups([c.reward for c in cfgs], sim.n_agents, total_episodes)
+
+
 @dataclasses.dataclass
 class Pack:
     """The objects R runs share, built from their configs (row r of each belongs to run r)."""
@@ -180,7 +200,6 @@ def make_pack(cfgs: Sequence[DictConfig]) -> Pack:
     device = make_device(cfgs)
     env_cfg = DictConfig(shared(cfgs, "env"))
     sim = make_sim(env_cfg, len(cfgs))
-    total_episodes = math.ceil(int(shared(cfgs, "train.total_steps")) / sim.max_steps)
     seeds = [run_seeds(c.seed) for c in cfgs]
     return Pack(
         cfgs=cfgs,
@@ -188,7 +207,7 @@ def make_pack(cfgs: Sequence[DictConfig]) -> Pack:
         eval_sim=make_sim(env_cfg, len(cfgs)),
         learner=make_learner(cfgs, sim, device),
         replay=make_replay(cfgs, sim, device),
-        rewards=RewardGroups([c.reward for c in cfgs], sim.n_agents, total_episodes),
+        rewards=make_rewards(cfgs, sim),
         seeds=seeds,
         act_rngs=[np.random.default_rng(s.act) for s in seeds],
         replay_rngs=[np.random.default_rng(s.replay) for s in seeds],

@@ -10,7 +10,7 @@ Per step (CleanRL's dqn.py, vectorised over runs), in `rl_loop`:
     a_t   = epsilon-greedy(Q(o_t))                         per run, per robot
     o_t+1, r_t, events = sim.step(a_t)
     r_t   = reward_model(events)                           shaped reward (and the task reward)
-    D    <- (o_t, a_t, r_t, o_t+1, terminated_t)           truncation still bootstraps
+    D    <- (o_t, a_t, r_t, o_t+1, terminated_t, ended_t)  truncation still bootstraps
     every train_freq steps: minimise eq. 5 with target eq. 7 (DQN) or eq. 8 (Double DQN)
     every target_update steps: theta^- <- theta
 
@@ -105,6 +105,7 @@ class Schedule(NamedTuple):
     train_freq: int
     target_update: int
     batch_size: int
+    n_step: int
     eval_every: int
     eval_episodes: int
     checkpoint_every: int
@@ -124,6 +125,7 @@ class Schedule(NamedTuple):
             train_freq=int(shared(cfgs, "algo.train_freq")),
             target_update=int(shared(cfgs, "algo.target_update")),
             batch_size=int(shared(cfgs, "algo.batch_size")),
+            n_step=int(shared(cfgs, "algo.n_step")),
             eval_every=int(shared(cfgs, "train.eval_every")),
             eval_episodes=int(shared(cfgs, "train.eval_episodes")),
             checkpoint_every=int(shared(cfgs, "train.checkpoint_every")),
@@ -182,7 +184,7 @@ def _start(pack: Pack, runs: list[RunLog], counters: Counters, ckpts, start: int
             cfg = run.cfg.copy()
             cfg.sweep.plan = None  # the whole sweep's plan: not this run's config
             atomic_write_text(cfg_path, OmegaConf.to_yaml(cfg, resolve=True))
-        run.open(None if ckpt is None else ckpt["csv_bytes"])
+        run.open(None if ckpt is None else ckpt["csv_bytes"], start)
         run.write_summary("running", start)
     return obs
 
@@ -208,14 +210,15 @@ def rl_loop(
         shaped, task, compl = rewards(info["events"], sim_r)  # the runs' reward models
         # store the true last observation of an ended episode, not the auto-reset one; only
         # `terminated` stops bootstrapping (a time-limit truncation does not)
-        replay.add(obs, actions, shaped, info["final_obs"], terminated)
+        replay.add(obs, actions, shaped, info["final_obs"], terminated, info["done"])
         counters.add_step(shaped, task, info["deliveries"], compl)
         obs = next_obs
         step = t + 1
 
         if step > sched.learning_starts and step % sched.train_freq == 0:
             # eq. 5 on the eq. 7 (DQN) / eq. 8 (Double DQN) target: BatchedDQN.update -> td_target
-            stats = learner.update(replay.sample(sched.batch_size, pack.replay_rngs))
+            batch = replay.sample(sched.batch_size, pack.replay_rngs, sched.n_step)
+            stats = learner.update(batch)  # n-step: eq. 7 / 8 on the n-step return
             counters.add_update(stats)
         if step % sched.target_update == 0:
             learner.sync_target()  # theta^- <- theta (Polyak with algo.tau < 1)

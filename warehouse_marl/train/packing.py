@@ -26,6 +26,12 @@ PACK_KEYS: tuple[str, ...] = (
     "algo.hidden",  # one stacked network shape
     "algo.loss",
     "algo.share_params",
+    "algo.dueling",  # ... and head
+    "algo.layer_norm",
+    "algo.agent_id",  # one input width
+    "algo.normalize_obs",
+    "algo.adam_eps",  # one stacked optimiser
+    "algo.n_step",  # one replay sample call
     "algo.tau",  # target sync is one call for the whole pack
     "algo.batch_size",  # one replay array, sampled in one call
     "algo.buffer_size",
