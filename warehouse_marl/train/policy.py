@@ -27,6 +27,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from warehouse_marl.agents import BatchedDQN
+from warehouse_marl.config import upgrade_config
 from warehouse_marl.sim import VecWarehouse
 from warehouse_marl.train import safe_io
 from warehouse_marl.train.build import RewardGroups, make_learner, make_rewards, make_sim
@@ -134,7 +135,7 @@ def load_policy(run_dir_or_file: Path) -> PolicyFile:
     if obj.get("version") != VERSION:
         raise PolicyError(f"{path} has policy format version {obj.get('version')}, not {VERSION}")
     try:
-        cfg = OmegaConf.create(obj["config"])
+        cfg = upgrade_config(OmegaConf.create(obj["config"]))  # today's key names
         run, step = str(obj["run"]), int(obj["step"])
         return PolicyFile(path, cfg, run, step, obj["learner"], obj["reward"])
     except Exception as e:
