@@ -44,6 +44,7 @@ bench: $(STAMP)
 
 reproduce: $(STAMP)
 	$(WMARL) reproduce --jobs 2 sweep.pack_size=10
+	$(WMARL) reproduce --plus --jobs 2 sweep.pack_size=10
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

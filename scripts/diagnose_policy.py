@@ -27,9 +27,8 @@ def load(run_dir: Path):
     if policy_path(run_dir).exists():
         pol = load_policy(run_dir)
         return pol.cfg, pol.make_sim(1), pol.make_learner(1), pol.step
-    from warehouse_marl.train.build import make_learner, make_sim
-
     from warehouse_marl.config import AlgoConfig
+    from warehouse_marl.train.build import make_learner, make_sim
 
     cfg = OmegaConf.load(run_dir / "config.yaml")
     cfg.algo = OmegaConf.merge(OmegaConf.structured(AlgoConfig), cfg.algo)  # keys added since

@@ -2,6 +2,9 @@
 
     wmarl reproduce              paper scale (conf/train/paper.yaml: 20 runs x 1M) -> results/paper
     wmarl reproduce --demo       the same pipeline at demo scale (a few minutes)  -> results/demo
+    wmarl reproduce --plus       the same grid with the tuned learners (algo=dqn_plus,ddqn_plus,
+                                 docs/learning.md) -> results/paper-plus, its report setting each
+                                 claim's verdict beside the paper-faithful sweep's
     wmarl reproduce -- seed=5,6  extra Hydra overrides for the sweep
 
 Re-running after an interruption resumes: finished runs are skipped, the others continue from their
@@ -80,10 +83,18 @@ def main(argv: list[str] | None = None) -> int:
         default=1,
         help="packs trained in parallel with Hydra's joblib launcher (default 1)",
     )
+    p.add_argument(
+        "--plus",
+        action="store_true",
+        help="the tuned learners' grid (algo=dqn_plus,ddqn_plus) -> results/<scale>-plus",
+    )
     p.add_argument("overrides", nargs="*", help="extra Hydra overrides for the sweep")
     args = p.parse_args(argv)
     scale = "demo" if args.demo else "paper"
-    name = args.name or scale
+    name = args.name or (f"{scale}-plus" if args.plus else scale)
+    # the --plus report compares with the paper-faithful sweep of the same scale, if it is there
+    versus = [Path(args.results_dir) / scale] if args.plus else []
+    versus = [v for v in versus if v.is_dir() and v.name != name]
     from warehouse_marl.config import load_run_config
     from warehouse_marl.train.app import sweep_main
 
@@ -91,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         f"train={scale}",
         f"name={name}",
         f"results_dir={args.results_dir}",
+        *(["algo=dqn_plus,ddqn_plus"] if args.plus else []),
         *args.overrides,
     ]
     if args.jobs > 1:
@@ -114,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     from warehouse_marl.analysis.report import analyse, write_report
 
     try:  # the report reads command, wall time and hardware from sweep.json
-        result = analyse(sweep_dir, progress=print)
+        result = analyse(sweep_dir, progress=print, versus=versus)
         out = write_report(sweep_dir, sweep_dir / "report.md", analysis=result, progress=print)
     except AnalysisError as e:
         print(f"wmarl reproduce: error: {e}", file=sys.stderr)

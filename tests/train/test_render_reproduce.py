@@ -35,3 +35,20 @@ def test_reproduce_runs_sweep_baseline_plots_and_report(tmp_path, small_override
     assert "## The paper's claims" in report
     assert (d / "summary.csv").exists()
     assert (d / "figures" / "fig16_task.png").exists()
+
+
+def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_paper_grid(
+    tmp_path, small_overrides, run_cli
+):
+    common = [*small_overrides, "train.total_steps=300", "seed=0", "env.max_steps=50"]
+    p = run_cli("reproduce", "--demo", "--results-dir", str(tmp_path), *common, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    p = run_cli("reproduce", "--demo", "--plus", "--results-dir", str(tmp_path), *common,
+                timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    plus = tmp_path / "demo-plus"
+    algos = {json.loads((d / "summary.json").read_text())["run"].split("-")[0]
+             for d in plus.iterdir() if (d / "summary.json").exists()}
+    assert algos == {"dqn_plus", "ddqn_plus"}
+    report = (plus / "report.md").read_text()
+    assert "demo" in report and "demo-plus" in report  # both sweeps' verdicts, side by side

@@ -1,0 +1,19 @@
+# IQL with DQN (eq. 7) made to learn here: the options of docs/learning.md on top of `dqn`, chosen
+# on tuning seeds >= 100 only (scripts/tune_learning.py, variant `preset_dqn`). Not the paper's
+# learner: `dqn` / `ddqn` stay paper-faithful; this one is for the comparison "where learning works".
+defaults:
+  - /algo_schema@_here_
+  - _self_
+
+name: dqn_plus
+double: false
+lr: 0.0003               # tuned (r2a: 3e-4 beat 1e-3 on 3 tuning seeds); paper Table 1 has 8e-4
+n_step: 3                # Rainbow's n = 3 (Hessel et al. 2018); n = 5 with LayerNorm was worse (r2b)
+dueling: true            # Wang et al. 2016 (the paper's ref. 11)
+share_params: true       # one network per run, fed both robots' transitions (EPyMARL's RWARE setting)
+agent_id: true           # with share_params: which robot is acting (EPyMARL obs_agent_id)
+normalize_obs: true      # x, y in [0, 1] like every other feature
+train_freq: 4            # CleanRL dqn.py's Atari setting; 10 (the paper preset's) was worse (ablation)
+loss: huber              # Mnih et al. 2015's error clipping
+eps_fraction: 0.2        # epsilon 1 -> 0.05 over the first 200k of 1M steps
+action_gap: 0.9          # advantage learning (Bellemare et al. 2016): the diagnosed Q gaps are ~0.001
