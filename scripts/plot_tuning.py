@@ -39,18 +39,29 @@ def main() -> None:
         for i, d in enumerate(runs(spec)):
             ep = pd.read_csv(d / "episodes.csv")
             per = ep.groupby("episode").agg(step=("step", "max"), d=("deliveries", "sum"))
-            ax.plot(per.step, per.d.rolling(50, min_periods=50).mean(), color=colour, lw=1,
-                    label=spec.split("/")[1] if i == 0 else None)
+            ax.plot(
+                per.step,
+                per.d.rolling(50, min_periods=50).mean(),
+                color=colour,
+                lw=1,
+                label=spec.split("/")[1] if i == 0 else None,
+            )
             ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
             bx.plot(ev.index, ev.values, "o", color=colour, ms=2.5, alpha=0.5)
             evals.append(ev)
         if evals:
             mean = pd.concat(evals, axis=1).mean(axis=1)
             bx.plot(mean.index, mean.values, color=colour, lw=1.5, label=spec.split("/")[1])
-    ax.set(xlabel="env steps", ylabel="deliveries / episode (training)",
-           title="training (epsilon-greedy), 50-episode mean")
-    bx.set(xlabel="env steps", ylabel="deliveries / episode (greedy)",
-           title="greedy evaluation (5 episodes / point)")
+    ax.set(
+        xlabel="env steps",
+        ylabel="deliveries / episode (training)",
+        title="training (epsilon-greedy), 50-episode mean",
+    )
+    bx.set(
+        xlabel="env steps",
+        ylabel="deliveries / episode (greedy)",
+        title="greedy evaluation (5 episodes / point)",
+    )
     for a in (ax, bx):
         a.grid(alpha=0.3)
         a.legend(fontsize=7)

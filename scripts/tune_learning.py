@@ -61,11 +61,18 @@ VARIANTS: dict[str, list[str]] = {
     "abl_no_al": [*PRESET, "algo.action_gap=0.0"],
     # the dual tables for the preset: shipped (chosen for the paper's learner), first guess, middle
     "dual_shipped": [*PRESET, "reward=dual"],
-    "dual_first": [*PRESET, "reward=dual", "reward.rm1={reach:0.3,pick:0.3,deliver:0.3,return:0.1}",
-                   "reward.rm2={reach:0.1,pick:0.1,deliver:0.5,return:0.3}"],
-    "dual_middle": [*PRESET, "reward=dual",
-                    "reward.rm1={reach:0.15,pick:0.15,deliver:0.6,return:0.1}",
-                    "reward.rm2={reach:0.05,pick:0.05,deliver:0.6,return:0.3}"],
+    "dual_first": [
+        *PRESET,
+        "reward=dual",
+        "reward.rm1={reach:0.3,pick:0.3,deliver:0.3,return:0.1}",
+        "reward.rm2={reach:0.1,pick:0.1,deliver:0.5,return:0.3}",
+    ],
+    "dual_middle": [
+        *PRESET,
+        "reward=dual",
+        "reward.rm1={reach:0.15,pick:0.15,deliver:0.6,return:0.1}",
+        "reward.rm2={reach:0.05,pick:0.05,deliver:0.6,return:0.3}",
+    ],
     "base": [],
     "plus": PLUS,
     "plus_lr1e3": [*PLUS, "algo.lr=0.001"],
