@@ -64,7 +64,8 @@ def record_sweep(sweep_dir: Path, command: str, wall_s: float, hw: str, jobs: in
     path = sweep_dir / "sweep.json"
     rec = json.loads(path.read_text()) if path.is_file() else {}
     rec.setdefault("invocations", []).append(
-        {"command": command, "wall_s": round(wall_s, 1), "hardware": hw, "jobs": jobs})
+        {"command": command, "wall_s": round(wall_s, 1), "hardware": hw, "jobs": jobs}
+    )
     atomic_write_json(path, rec)
     return rec
 

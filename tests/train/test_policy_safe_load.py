@@ -74,6 +74,8 @@ def test_resume_refuses_a_crafted_checkpoint(tmp_path, small_overrides, run_cli)
     ckpt = next(tmp_path.rglob("last.pt"))
     state = torch.load(ckpt, weights_only=True)
     state["done"], state["step"] = False, 400  # a resumable point, so the file gets opened
+    summary = ckpt.parent.parent / "summary.json"  # a killed run: not done (a done one is kept)
+    summary.write_text(summary.read_text().replace('"done"', '"running"'))
     marker = tmp_path / "pwned"
     craft(ckpt, marker, state)
     _one_line_refusal(run_cli(*args), marker)
