@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from warehouse_marl.analysis.stats import bootstrap_ci
+from warehouse_marl.analysis.inference import estimate
 from warehouse_marl.train.build import eval_point_seed, run_seeds
 from warehouse_marl.train.eval_cli import EPISODE_COLUMNS, METRICS, episode_streams, score
 from warehouse_marl.train.loop import RunSpec, train_pack
@@ -60,7 +60,7 @@ def test_eval_prints_and_writes_mean_and_ci_per_agent_and_team(trained, run_cli,
         assert set(doc["metrics"][m]) == set(cols)
         for name, x in cols.items():
             s = doc["metrics"][m][name]
-            mean, lo, hi = bootstrap_ci(x)
+            mean, lo, hi = estimate(x)
             assert s["mean"] == pytest.approx(x.mean(), rel=1e-5, abs=1e-6)
             assert (s["ci95_low"], s["ci95_high"]) == pytest.approx((lo, hi), rel=1e-5, abs=1e-6)
             assert s["ci95_low"] <= s["mean"] <= s["ci95_high"]

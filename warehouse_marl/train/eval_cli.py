@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from warehouse_marl.analysis.stats import bootstrap_ci
+from warehouse_marl.analysis.inference import estimate
 from warehouse_marl.train.evaluate import evaluate
 from warehouse_marl.train.policy import PolicyError, PolicyFile, load_policy
 from warehouse_marl.train.results import ResultsError, atomic_write_json, atomic_write_text
@@ -94,7 +94,7 @@ def summarise(scores: Scores) -> dict[str, dict[str, dict[str, float]]]:
         cols["team"] = v.sum(axis=1)
         out[m] = {}
         for name, x in cols.items():
-            mean, lo, hi = bootstrap_ci(x)
+            mean, lo, hi = estimate(x)  # mean, 95% percentile bootstrap (the report's)
             out[m][name] = {"mean": mean, "ci95_low": lo, "ci95_high": hi}
     return out
 
