@@ -27,6 +27,7 @@ install: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check warehouse_marl tests scripts
+	$(VENV)/bin/ruff format --check warehouse_marl tests scripts
 
 test: $(STAMP) lint
 	$(VENV)/bin/pytest -q

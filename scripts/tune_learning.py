@@ -147,6 +147,38 @@ def report(args: argparse.Namespace) -> None:
         print(f"    greedy : {g}")
 
 
+def table(args: argparse.Namespace) -> None:
+    """One markdown row per variant: training deliveries (mean over the 50k steps before each
+    point) and greedy deliveries (eval.csv at the point), mean over seeds (seeds listed)."""
+    root = Path("results/tune") / args.name
+    variants: dict[str, list[Path]] = {}
+    for d in sorted(p for p in root.iterdir() if (p / "episodes.csv").exists()):
+        variants.setdefault(d.name.rsplit("-s", 1)[0], []).append(d)
+    at = args.at
+    head = [f"train {a // 1000}k" for a in at] + [f"greedy {a // 1000}k" for a in at]
+    print("| variant | seeds | " + " | ".join(head) + " |")
+    print("|---|---|" + "---:|" * len(head))
+    for v, dirs in variants.items():
+        train, greedy = [[] for _ in at], [[] for _ in at]
+        for d in dirs:
+            ep = pd.read_csv(d / "episodes.csv")
+            per = ep.groupby("episode").agg(step=("step", "max"), d=("deliveries", "sum"))
+            ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
+            for i, a in enumerate(at):
+                win = per.d[(per.step > a - 50_000) & (per.step <= a)]
+                if per.step.max() >= a and len(win):
+                    train[i].append(win.mean())
+                if a in ev.index:
+                    greedy[i].append(ev[a])
+
+        def cell(xs: list[float], n: int = len(dirs)) -> str:
+            return f"{sum(xs) / len(xs):.2f}" if len(xs) == n else "-"
+
+        seeds = ",".join(d.name.rsplit("-s", 1)[1] for d in dirs)
+        cells = [cell(x) for x in train] + [cell(x) for x in greedy]
+        print(f"| {v} | {seeds} | " + " | ".join(cells) + " |")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("name")
@@ -158,8 +190,15 @@ def main() -> None:
     p.add_argument("--extra", nargs="*", default=[], help="overrides for every run")
     p.add_argument("--report", action="store_true")
     p.add_argument("--block", type=int, default=100_000)
+    p.add_argument("--table", action="store_true", help="markdown table at the --at steps")
+    p.add_argument("--at", nargs="+", type=int, default=[250_000, 500_000, 1_000_000])
     args = p.parse_args()
-    report(args) if args.report else train(args)
+    if args.table:
+        table(args)
+    elif args.report:
+        report(args)
+    else:
+        train(args)
 
 
 if __name__ == "__main__":

@@ -15,8 +15,13 @@ def _train(learner: BatchedDQN, steps: int = 5) -> None:
     rep = BatchedReplay(learner.R, 16, learner.N, learner.obs_dim)
     g = np.random.default_rng(0)
     for _ in range(16):
-        rep.add(g.integers(0, 5, (3, 2, 6)), g.integers(0, 4, (3, 2)), g.normal(size=(3, 2)),
-                g.integers(0, 5, (3, 2, 6)), g.random(3) < 0.2)
+        rep.add(
+            g.integers(0, 5, (3, 2, 6)),
+            g.integers(0, 4, (3, 2)),
+            g.normal(size=(3, 2)),
+            g.integers(0, 5, (3, 2, 6)),
+            g.random(3) < 0.2,
+        )
     rngs = [np.random.default_rng(r) for r in range(learner.R)]
     for _ in range(steps):
         stats = learner.update(rep.sample(8, rngs))
@@ -55,8 +60,14 @@ def test_act_greedy_and_epsilon() -> None:
 
 
 def test_per_run_options_and_validation() -> None:
-    learner = _learner(double=[True, False, True], gamma=[0.9, 0.99, 0.5], lr=[1e-3, 1e-3, 5e-4],
-                       max_grad_norm=[1.0, 10.0, 100.0], loss="huber", device="auto")
+    learner = _learner(
+        double=[True, False, True],
+        gamma=[0.9, 0.99, 0.5],
+        lr=[1e-3, 1e-3, 5e-4],
+        max_grad_norm=[1.0, 10.0, 100.0],
+        loss="huber",
+        device="auto",
+    )
     assert learner.double.tolist() == [True, True, False, False, True, True]
     assert learner.gamma[4].item() == pytest.approx(0.5)
     assert learner.optim.lr.tolist() == [1e-3] * 4 + [5e-4] * 2

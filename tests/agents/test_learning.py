@@ -20,15 +20,21 @@ def _transition(s: int, a: int) -> tuple[int, float, bool]:
 
 def test_dqn_and_ddqn_learn_chain() -> None:
     R = 2  # run 0: DQN, run 1: DDQN
-    learner = BatchedDQN(R, 1, 3, 2, [0, 1], hidden=(16,), double=[False, True], gamma=GAMMA,
-                         lr=5e-3)
+    learner = BatchedDQN(
+        R, 1, 3, 2, [0, 1], hidden=(16,), double=[False, True], gamma=GAMMA, lr=5e-3
+    )
     replay = BatchedReplay(R, 512, 1, 3)
     rng = np.random.default_rng(0)
     for _ in range(256):  # uniform exploration data
         s, a = rng.integers(0, 2, R), rng.integers(0, 2, R)
         nxt, rew, term = np.array([_transition(int(s[r]), int(a[r])) for r in range(R)]).T
-        replay.add(OBS[s][:, None], a[:, None], rew[:, None], OBS[nxt.astype(int)][:, None],
-                   term.astype(bool))
+        replay.add(
+            OBS[s][:, None],
+            a[:, None],
+            rew[:, None],
+            OBS[nxt.astype(int)][:, None],
+            term.astype(bool),
+        )
     rngs = [np.random.default_rng(10 + r) for r in range(R)]
     for i in range(400):
         stats = learner.update(replay.sample(32, rngs))

@@ -42,9 +42,15 @@ class Pack:
     def __init__(self, runs: list[dict], n_agents: int, share: bool = False, batch: int = 32):
         self.R, self.N, self.batch = len(runs), n_agents, batch
         self.learner = BatchedDQN(
-            self.R, n_agents, D, A, [r["seed"] for r in runs],
-            double=[r["double"] for r in runs], gamma=[r["gamma"] for r in runs],
-            lr=[r["lr"] for r in runs], max_grad_norm=[r["clip"] for r in runs],
+            self.R,
+            n_agents,
+            D,
+            A,
+            [r["seed"] for r in runs],
+            double=[r["double"] for r in runs],
+            gamma=[r["gamma"] for r in runs],
+            lr=[r["lr"] for r in runs],
+            max_grad_norm=[r["clip"] for r in runs],
             share_params=share,
         )
         self.replay = BatchedReplay(self.R, 300, n_agents, D)
@@ -69,8 +75,9 @@ class Pack:
             self.obs = nxt
             self.actions.append(a)
             if self.t >= 8:
-                self.stats.append(torch.stack(self.learner.update(self.replay.sample(
-                    self.batch, self.rngs))))
+                self.stats.append(
+                    torch.stack(self.learner.update(self.replay.sample(self.batch, self.rngs)))
+                )
             if self.t % 50 == 0:
                 self.learner.sync_target()
             self.t += 1
@@ -107,8 +114,9 @@ def test_pack_equals_alone(
         pack.step(steps)
         for r in range(n_runs):
             alone = Pack(runs[r : r + 1], n_agents, share)
-            assert torch.equal(init.learner.online.flat[init.learner.run_rows([r])],
-                               alone.learner.online.flat)
+            assert torch.equal(
+                init.learner.online.flat[init.learner.run_rows([r])], alone.learner.online.flat
+            )
             alone.step(steps)
             assert_run_equal(pack, r, alone)
     # the packed runs really differ (so the comparison is not vacuous) and clipping was active

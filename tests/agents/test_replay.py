@@ -59,8 +59,13 @@ def test_sampling_is_per_run() -> None:
 
 
 @pytest.mark.parametrize(
-    "bad", [np.full((R, N, D), 256.0), np.full((R, N, D), -1.0), np.full((R, N, D), 0.5),
-            np.full((R, N, D), np.nan)]
+    "bad",
+    [
+        np.full((R, N, D), 256.0),
+        np.full((R, N, D), -1.0),
+        np.full((R, N, D), 0.5),
+        np.full((R, N, D), np.nan),
+    ],
 )
 def test_dtype_check_raises(bad: np.ndarray) -> None:
     rep = BatchedReplay(R, 4, N, D)

@@ -2,16 +2,39 @@
 
 
 def test_bench_env_prints_the_ratio_table(run_cli):
-    p = run_cli("bench", "env", "--layouts", "tiny", "--steps", "400", "--batch-sizes", "1,4",
-                "--repeats", "1")
+    p = run_cli(
+        "bench",
+        "env",
+        "--layouts",
+        "tiny",
+        "--steps",
+        "400",
+        "--batch-sizes",
+        "1,4",
+        "--repeats",
+        "1",
+    )
     assert p.returncode == 0, p.stderr
     assert "rware 2.0.0" in p.stdout and "x rware" in p.stdout
     assert p.stdout.count("| tiny |") == 3
 
 
 def test_bench_train_prints_reference_and_packs(run_cli):
-    p = run_cli("bench", "train", "--steps", "60", "--warmup", "20", "--repeats", "1",
-                "--packs", "1,2", "--no-rware", "env=paper-compact", "algo.batch_size=8")
+    p = run_cli(
+        "bench",
+        "train",
+        "--steps",
+        "60",
+        "--warmup",
+        "20",
+        "--repeats",
+        "1",
+        "--packs",
+        "1,2",
+        "--no-rware",
+        "env=paper-compact",
+        "algo.batch_size=8",
+    )
     assert p.returncode == 0, p.stderr
     assert "reference (CleanRL-style loop, our sim)" in p.stdout
     assert "wmarl pack of 2" in p.stdout and "projected paper grid" in p.stdout

@@ -11,11 +11,21 @@ from warehouse_marl.train.loop import RunSpec, train_pack
 @pytest.mark.slow
 def test_iql_learns_to_deliver_in_the_paper_layout(cfg_factory):
     cfg = cfg_factory(
-        "algo=dqn", "reward=sparse", "seed=11", "env=paper", "env.max_steps=500",
+        "algo=dqn",
+        "reward=sparse",
+        "seed=11",
+        "env=paper",
+        "env.max_steps=500",
         "train.total_steps=400000",
-        "train.eval_every=100000", "train.checkpoint_every=100000", "algo.learning_starts=10000",
-        "algo.train_freq=10", "algo.target_update=1000", "algo.buffer_size=100000",
-        "algo.batch_size=32", "algo.hidden=[64,64]", "algo.eps_end=0.2",
+        "train.eval_every=100000",
+        "train.checkpoint_every=100000",
+        "algo.learning_starts=10000",
+        "algo.train_freq=10",
+        "algo.target_update=1000",
+        "algo.buffer_size=100000",
+        "algo.batch_size=32",
+        "algo.hidden=[64,64]",
+        "algo.eps_end=0.2",
     )
     train_pack([RunSpec(cfg, Path(cfg.results_dir) / cfg.name / cfg.run)])
     df = pd.read_csv(Path(cfg.results_dir) / cfg.name / cfg.run / "episodes.csv")

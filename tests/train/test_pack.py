@@ -37,17 +37,35 @@ OPTIONS = [
 
 @pytest.mark.parametrize("options", [[], OPTIONS], ids=["paper", "options"])
 def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory, options):
-    target = cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=alone", *options,
-                         *(["algo.action_gap=0.5"] if options else []))
+    target = cfg_factory(
+        "algo=ddqn",
+        "reward=dual",
+        "seed=7",
+        "name=alone",
+        *options,
+        *(["algo.action_gap=0.5"] if options else []),
+    )
     train_pack([_spec(target)])
     alone = _files(_spec(target).run_dir)
 
     pack = [
         cfg_factory("algo=dqn", "reward=sparse", "seed=0", "name=pack", *options),
-        cfg_factory("algo=ddqn", "reward=dual", "seed=7", "name=pack", *options,
-                    *(["algo.action_gap=0.5"] if options else [])),
-        cfg_factory("algo=dqn", "reward=dual", "seed=3", "name=pack", *options,
-                    *(["algo.gamma=0.95", "algo.lr=0.001"] if options else [])),
+        cfg_factory(
+            "algo=ddqn",
+            "reward=dual",
+            "seed=7",
+            "name=pack",
+            *options,
+            *(["algo.action_gap=0.5"] if options else []),
+        ),
+        cfg_factory(
+            "algo=dqn",
+            "reward=dual",
+            "seed=3",
+            "name=pack",
+            *options,
+            *(["algo.gamma=0.95", "algo.lr=0.001"] if options else []),
+        ),
     ]
     train_pack([_spec(c) for c in pack])
     packed = _files(_spec(pack[1]).run_dir)

@@ -24,8 +24,16 @@ def test_render_of_a_non_run_directory_is_a_clear_error(tmp_path, run_cli):
 
 def test_reproduce_runs_sweep_baseline_plots_and_report(tmp_path, small_overrides, run_cli):
     p = run_cli(
-        "reproduce", "--demo", "--name", "r", "--results-dir", str(tmp_path),
-        *small_overrides, "train.total_steps=600", "seed=0,1", timeout=600,
+        "reproduce",
+        "--demo",
+        "--name",
+        "r",
+        "--results-dir",
+        str(tmp_path),
+        *small_overrides,
+        "train.total_steps=600",
+        "seed=0,1",
+        timeout=600,
     )
     assert p.returncode == 0, p.stderr[-3000:]
     d = tmp_path / "r"
@@ -43,12 +51,16 @@ def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_pape
     common = [*small_overrides, "train.total_steps=300", "seed=0", "env.max_steps=50"]
     p = run_cli("reproduce", "--demo", "--results-dir", str(tmp_path), *common, timeout=600)
     assert p.returncode == 0, p.stderr[-3000:]
-    p = run_cli("reproduce", "--demo", "--plus", "--results-dir", str(tmp_path), *common,
-                timeout=600)
+    p = run_cli(
+        "reproduce", "--demo", "--plus", "--results-dir", str(tmp_path), *common, timeout=600
+    )
     assert p.returncode == 0, p.stderr[-3000:]
     plus = tmp_path / "demo-plus"
-    algos = {json.loads((d / "summary.json").read_text())["run"].split("-")[0]
-             for d in plus.iterdir() if (d / "summary.json").exists()}
+    algos = {
+        json.loads((d / "summary.json").read_text())["run"].split("-")[0]
+        for d in plus.iterdir()
+        if (d / "summary.json").exists()
+    }
     assert algos == {"dqn_plus", "ddqn_plus"}
     report = (plus / "report.md").read_text()
     assert "demo" in report and "demo-plus" in report  # both sweeps' verdicts, side by side

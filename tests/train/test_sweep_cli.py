@@ -12,8 +12,15 @@ def _done(run_dir):
 @pytest.mark.parametrize("launcher", ["basic", "joblib"])
 def test_sweep_packs_runs_and_every_run_finishes(tmp_path, small_overrides, run_cli, launcher):
     args = [
-        "sweep", *small_overrides, f"results_dir={tmp_path}", "name=sw", "train.total_steps=300",
-        "seed=0,1", "algo=dqn,ddqn", "reward=sparse", "sweep.pack_size=3",
+        "sweep",
+        *small_overrides,
+        f"results_dir={tmp_path}",
+        "name=sw",
+        "train.total_steps=300",
+        "seed=0,1",
+        "algo=dqn,ddqn",
+        "reward=sparse",
+        "sweep.pack_size=3",
     ]
     if launcher == "joblib":
         args += ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
