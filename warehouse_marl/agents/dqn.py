@@ -24,10 +24,14 @@ import torch.nn.functional as F
 from numpy.typing import ArrayLike
 from torch import Tensor
 
+from warehouse_marl.config import AlgoConfig
+
 from .explore import select_actions
 from .qnet import ROW_ALIGN, BatchedQNet, network_seeds
 
 LossKind = Literal["mse", "huber"]
+# the defaults of every algo value live once, in the config schema (with their sources)
+_ALGO = AlgoConfig()
 
 
 class UpdateStats(NamedTuple):
@@ -271,8 +275,8 @@ class BatchedDQN:
 
     Per run (scalar = same for all): ``seeds`` (required), ``double`` (DQN eq. 7 / DDQN eq. 8),
     ``gamma``, ``lr``, ``max_grad_norm``. Pack-wide: network shape, ``loss``, Adam betas/eps,
-    ``tau``. Default ``max_grad_norm=10`` is EPyMARL's ``grad_norm_clip`` (CleanRL's dqn.py does not
-    clip; pass ``None``); ``lr=0.0008`` and ``gamma=0.99`` are the paper's Table 1.
+    ``tau``. Defaults are the config schema's (``warehouse_marl.config.AlgoConfig``, each with its
+    source); ``max_grad_norm=None`` turns clipping off (CleanRL's dqn.py does not clip).
 
     ``device``: ``"cpu"`` (default; bitwise pack independence is tested there), ``"cuda"``, or
     ``"auto"`` (CUDA when available).
@@ -290,20 +294,20 @@ class BatchedDQN:
         n_actions: int,
         seeds: Sequence[int],
         *,
-        hidden: Sequence[int] = (64, 64),
-        double: bool | Sequence[bool] = False,
-        gamma: float | Sequence[float] = 0.99,
-        lr: float | Sequence[float] = 8e-4,
-        max_grad_norm: float | Sequence[float] | None = 10.0,
-        loss: LossKind = "mse",
+        hidden: Sequence[int] = tuple(_ALGO.hidden),
+        double: bool | Sequence[bool] = _ALGO.double,
+        gamma: float | Sequence[float] = _ALGO.gamma,
+        lr: float | Sequence[float] = _ALGO.lr,
+        max_grad_norm: float | Sequence[float] | None = _ALGO.max_grad_norm,
+        loss: LossKind = _ALGO.loss,  # type: ignore[assignment]
         adam_betas: tuple[float, float] = (0.9, 0.999),
-        adam_eps: float = 1e-8,
-        tau: float = 1.0,
-        action_gap: float | Sequence[float] = 0.0,
-        share_params: bool = False,
-        agent_id: bool = False,
-        dueling: bool = False,
-        layer_norm: bool = False,
+        adam_eps: float = _ALGO.adam_eps,
+        tau: float = _ALGO.tau,
+        action_gap: float | Sequence[float] = _ALGO.action_gap,
+        share_params: bool = _ALGO.share_params,
+        agent_id: bool = _ALGO.agent_id,
+        dueling: bool = _ALGO.dueling,
+        layer_norm: bool = _ALGO.layer_norm,
         input_scale: Sequence[float] | np.ndarray | None = None,
         device: str | torch.device = "cpu",
     ) -> None:

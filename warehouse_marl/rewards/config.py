@@ -242,9 +242,14 @@ def validate_config(
     if n_agents is not None:
         if not _is_int(n_agents) or n_agents < 1:
             raise RewardConfigError(f"n_agents = {n_agents!r}: must be an int >= 1")
-        if cfg.relationship == "mixed" and n_agents < 2:
-            raise RewardConfigError(
-                f"reward.relationship = 'mixed' needs n_agents >= 2 (eq. 13 divides by N - 1), "
-                f"got n_agents = {n_agents}"
-            )
+        check_agents(cfg.relationship, n_agents)
     return cfg
+
+
+def check_agents(relationship: str, n_agents: int) -> None:
+    """The one rule on team size: the mixed split (eq. 13) divides by N - 1."""
+    if relationship == "mixed" and n_agents < 2:
+        raise RewardConfigError(
+            f"reward.relationship = 'mixed' needs n_agents >= 2 (eq. 13 divides by N - 1), "
+            f"got n_agents = {n_agents}"
+        )

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from warehouse_marl.rewards.config import RELATIONSHIPS, RewardConfigError
+from warehouse_marl.rewards.config import RELATIONSHIPS, RewardConfigError, check_agents
 
 
 def share_weights(relationship: str, w: float, n_agents: int) -> tuple[float, float]:
@@ -19,10 +19,7 @@ def share_weights(relationship: str, w: float, n_agents: int) -> tuple[float, fl
     if relationship == "cooperative":
         return 1.0 / n_agents, 1.0 / n_agents  # eq. 11: evenly divided (= eq. 2 team average)
     if relationship == "mixed":
-        if n_agents < 2:
-            raise RewardConfigError(
-                f"reward.relationship = 'mixed' needs n_agents >= 2 (eq. 13), got {n_agents}"
-            )
+        check_agents(relationship, n_agents)
         return w, (1.0 - w) / (n_agents - 1)  # eq. 12 (achiever) and eq. 13 (each other agent)
     raise RewardConfigError(
         f"reward.relationship = {relationship!r}: must be one of {list(RELATIONSHIPS)}"
