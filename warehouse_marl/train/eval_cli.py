@@ -8,7 +8,7 @@ stream, so each episode's score depends on (S, i) alone.
 
 Per agent and for the team (agents summed): deliveries, task return (what the sparse mixed reward
 pays: comparable across reward models) and shaped return (what the run's reward model pays),
-each as the mean over episodes with a 95 % percentile-bootstrap interval (analysis.stats, the
+each as the mean over episodes with a 95 % percentile-bootstrap interval (analysis.inference, the
 report's own rule). Printed, and written to DIR (default `<RUN_DIR>/evals/`) as
 `eval-step<step>-n<N>-eps<E>-s<S>.csv` (one row per episode and agent: `episode, agent,
 task_return, shaped_return, deliveries`) and `.json` (the summary; keys below).
