@@ -13,13 +13,17 @@ The network (``hidden`` widths, ReLU)::
     Q = h W_q + b_q                                       plain head
     Q = V(h) + A(h) - mean_a A(h, a)                      ``dueling`` (Wang et al. 2016, eq. 9)
 
-Gradients come from autograd on the parameter views (``loss_grad``). Until this module had options
-it used a hand-written backward; measured side by side in one process (one core, 40 stacked 64x64
-nets, batch 32, the pack of 20 of ``wmarl bench train``) autograd was as fast (0.9x-1.1x of the
-hand-written time; the hand-written one only won for packs of 1-2 networks, where the update is a
-small part of a step), so the simpler autograd version stays (``scripts/bench_backward.py``
-measured it; numbers in ``docs/learning.md``). The gradients are the same ops autograd ran for the
-hand-written version's equality test, so results did not change.
+Gradients come from autograd on the parameter views (``loss_grad``); the hand-written backward
+this module had before it gained options was removed (issue: keep it only if it is >= 1.3x
+faster). Measured side by side (both on one loaded 2-core machine, medians of 3, one core):
+``wmarl bench train --steps 2000 --warmup 400 --repeats 3 --no-rware`` gave, hand-written vs
+autograd, a pack of 20 at 11,811 vs 9,157 env-steps/s (9.4x vs 7.1x the reference loop measured in
+the same process: the hand-written one 1.29-1.32x faster) and a pack of 1 at 2,285 vs 2,614 (1.8x
+vs 2.0x: autograd faster); ``scripts/bench_backward.py`` (the gradient alone, process CPU time):
+autograd 2.3-2.7x slower for 1-2 networks, 0.98-1.24x for 20-40. Autograd stays: the bar is not
+clearly passed, and the dueling head and LayerNorm would each need a second hand-written
+backward. The gradients are bitwise the same (``scripts/bench_backward.py`` checks it; the golden
+test's CSVs did not change).
 """
 
 from __future__ import annotations
