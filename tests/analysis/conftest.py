@@ -15,19 +15,9 @@ import pandas as pd
 import pytest
 import yaml
 
-COLUMNS = [
-    "step",
-    "episode",
-    "agent",
-    "shaped_return",
-    "task_return",
-    "deliveries",
-    "completions",
-    "length",
-    "epsilon",
-    "loss",
-    "q_mean",
-]
+from warehouse_marl.train.results import EPISODE_COLUMNS
+
+COLUMNS = list(EPISODE_COLUMNS)  # what the trainer writes
 
 
 def write_run(
