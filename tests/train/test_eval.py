@@ -149,7 +149,7 @@ def _committed_paper_runs() -> list[Path]:
 
 def test_eval_on_a_committed_paper_run(tmp_path, run_cli):
     """A committed results/paper run, copied as git holds it (never its ignored checkpoints):
-    scored from its policy.pt where one is committed; otherwise the one-line 'no policy.pt'."""
+    scored from its committed policy.pt alone."""
     runs = _committed_paper_runs()
     assert runs, "results/paper holds no committed run"
     tracked = set(
@@ -163,10 +163,8 @@ def test_eval_on_a_committed_paper_run(tmp_path, run_cli):
     for f in run.iterdir():
         if str(f.relative_to(REPO)) in tracked:
             shutil.copy(f, clone / f.name)
-    has_policy = (clone / "policy.pt").exists()
+    assert (clone / "policy.pt").exists(), "results/paper runs commit their policy.pt"
+    assert not (clone / "checkpoints").exists()
     p = run_cli("eval", str(clone), "--episodes", "2")
-    if has_policy:
-        assert p.returncode == 0, p.stderr
-        assert list((clone / "evals").glob("eval-step*-n2-eps0-s0.json"))
-    else:
-        _one_line_error(p, "no policy.pt")
+    assert p.returncode == 0, p.stderr
+    assert list((clone / "evals").glob("eval-step1000000-n2-eps0-s0.json"))
