@@ -34,6 +34,15 @@ BAD = [
     (["env.layout=nonsense"], "env"),
     (["env.n_agents=0"], "env.n_agents"),
     (["train.device=gpu"], "train.device"),
+    # the learner options beyond the paper
+    (["algo.n_step=0"], "algo.n_step"),
+    (["algo.action_gap=1.5"], "algo.action_gap"),
+    (["algo.action_gap=-0.1"], "algo.action_gap"),
+    (["algo.adam_eps=0"], "algo.adam_eps"),
+    (["algo.dueling=maybe"], "algo.dueling"),
+    (["algo.layer_norm=sometimes"], "algo.layer_norm"),
+    (["algo.agent_id=yes_please"], "algo.agent_id"),
+    (["algo.normalize_obs=0.5"], "algo.normalize_obs"),
 ]
 
 
