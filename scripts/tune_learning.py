@@ -46,12 +46,14 @@ FAST = [
     "algo.eps_fraction=0.2",
 ]
 
-# round 4: the preset (FAST + advantage learning), and each option removed in turn
-PRESET = [*FAST, "algo.lr=0.0003", "algo.action_gap=0.9"]
+# round 4: the preset, and each option removed in turn. The r4 / abl / dualtab runs were trained
+# with PRESET spelled out as [*FAST, "algo.lr=0.0003", "algo.action_gap=0.9"]; conf/algo/ddqn_plus
+# holds exactly those values (only algo.name differs), so the preset now has that one home.
+PRESET = ["algo=ddqn_plus"]
 
 VARIANTS: dict[str, list[str]] = {
     "preset_ddqn": PRESET,
-    "preset_dqn": [*PRESET, "algo.double=false"],
+    "preset_dqn": ["algo=dqn_plus"],
     "abl_no_nstep": [*PRESET, "algo.n_step=1"],
     "abl_no_dueling": [*PRESET, "algo.dueling=false"],
     "abl_no_share": [*PRESET, "algo.share_params=false", "algo.agent_id=false"],

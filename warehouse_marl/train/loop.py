@@ -134,12 +134,9 @@ class Schedule(NamedTuple):
             eps_duration=durations,
         )
 
-    def epsilon(self, t: int) -> list[float]:
-        """Each run's exploration rate at step t (CleanRL's linear schedule)."""
-        return [
-            linear_epsilon(t, s, e, d)
-            for s, e, d in zip(self.eps_start, self.eps_end, self.eps_duration, strict=True)
-        ]
+    def epsilon(self, t: int) -> np.ndarray:
+        """Each run's exploration rate at step t (CleanRL's linear schedule), one array op."""
+        return linear_epsilon(t, self.eps_start, self.eps_end, self.eps_duration)
 
 
 def _train_lockstep(
@@ -241,7 +238,9 @@ def _end_episodes(runs, counters: Counters, done, step: int, eps, report: Progre
     for run in runs:
         if not done[run.r]:
             continue
-        run.episodes_csv.write_rows(counters.episode_rows(run.r, step, run.episode, eps[run.r]))
+        run.episodes_csv.write_rows(
+            counters.episode_rows(run.r, step, run.episode, float(eps[run.r]))
+        )
         run.episode += 1
         deliveries.append(int(counters.a["ep_deliv"][run.r].sum()))
         counters.reset(run.r)
