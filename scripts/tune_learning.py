@@ -5,6 +5,7 @@ Hydra overrides from VARIANTS below, under results/tune/<name>/<variant>-s<seed>
 
     python scripts/tune_learning.py NAME --variants plus plus_lr1e3 --seeds 100 101 --steps 500000
     python scripts/tune_learning.py NAME --report        # per run: training and greedy deliveries
+    python scripts/tune_learning.py r4,r5a --table       # markdown table over one or more rounds
 
 Seeds below 100 are refused: seeds 0-9 are for reported results and never used to choose anything.
 """
@@ -61,6 +62,14 @@ VARIANTS: dict[str, list[str]] = {
     "abl_mse": [*PRESET, "algo.loss=mse"],
     "abl_freq10": [*PRESET, "algo.train_freq=10"],
     "abl_no_al": [*PRESET, "algo.action_gap=0.0"],
+    # round 5: candidates on top of the preset, seeds 100-102 at 1M (issue: greedy >= 15)
+    "r5_eps01": [*PRESET, "algo.eps_end=0.01"],
+    "r5_g995": [*PRESET, "algo.gamma=0.995"],
+    "r5_lr5e4": [*PRESET, "algo.lr=0.0005"],
+    "r5_sr2": [*PRESET, "env.sensor_range=2"],
+    "r5_sr2_eps01": [*PRESET, "env.sensor_range=2", "algo.eps_end=0.01"],
+    "r5_sr3": [*PRESET, "env.sensor_range=3"],
+    "r5_freq2": [*PRESET, "algo.train_freq=2"],
     # the dual tables for the preset: shipped (chosen for the paper's learner), first guess, middle
     "dual_shipped": [*PRESET, "reward=dual"],
     "dual_first": [
@@ -152,10 +161,11 @@ def report(args: argparse.Namespace) -> None:
 def table(args: argparse.Namespace) -> None:
     """One markdown row per variant: training deliveries (mean over the 50k steps before each
     point) and greedy deliveries (eval.csv at the point), mean over seeds (seeds listed)."""
-    root = Path("results/tune") / args.name
     variants: dict[str, list[Path]] = {}
-    for d in sorted(p for p in root.iterdir() if (p / "episodes.csv").exists()):
-        variants.setdefault(d.name.rsplit("-s", 1)[0], []).append(d)
+    for name in args.name.split(","):  # NAME may list several tuning rounds: r4,abl1m_x,...
+        root = Path("results/tune") / name
+        for d in sorted(p for p in root.iterdir() if (p / "episodes.csv").exists()):
+            variants.setdefault(d.name.rsplit("-s", 1)[0], []).append(d)
     at = args.at
     head = [f"train {a // 1000}k" for a in at] + [f"greedy {a // 1000}k" for a in at]
     print("| variant | seeds | " + " | ".join(head) + " |")

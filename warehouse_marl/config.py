@@ -62,6 +62,7 @@ class AlgoConfig:
     normalize_obs: bool = False  # coordinates scaled to [0, 1] (the other features are 0/1)
     adam_eps: float = 1e-8  # torch's Adam default
     action_gap: float = 0.0  # advantage learning alpha (Bellemare et al. 2016); 0 = off
+    lr_anneal: float = 0.0  # lr(t) = lr (1 - lr_anneal t / T); 1 = CleanRL ppo's anneal_lr; 0 = off
 
 
 @dataclass
@@ -208,6 +209,7 @@ def _check_algo(cfg: Any) -> None:
     _int_at_least(cfg, "algo.n_step", 1)
     _in_range(cfg, "algo.adam_eps", 0, math.inf, lo_open=True, hi_open=True)
     _in_range(cfg, "algo.action_gap", 0, 1)
+    _in_range(cfg, "algo.lr_anneal", 0, 1)
     if cfg.algo.batch_size > cfg.algo.buffer_size:
         raise ConfigError(
             f"algo.batch_size = {cfg.algo.batch_size}: must be <= algo.buffer_size = "

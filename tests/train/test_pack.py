@@ -32,6 +32,7 @@ OPTIONS = [
     "algo.normalize_obs=true",
     "algo.adam_eps=1e-5",
     "algo.loss=huber",
+    "algo.lr_anneal=0.9",
 ]
 
 

@@ -169,17 +169,18 @@ class BatchedAdam:
         self._split_ok: dict[int, bool] = {}  # thread count -> blocks split on SIMD boundaries
 
     @torch.no_grad()
-    def step(self, grad: Tensor) -> None:
+    def step(self, grad: Tensor, lr_scale: float = 1.0) -> None:
+        """One Adam step; every row's learning rate is multiplied by ``lr_scale``."""
         self.t += 1
         if self.fused:
-            self._step_fused(grad)
+            self._step_fused(grad, lr_scale)
         else:
-            self._step_plain(grad)
+            self._step_plain(grad, lr_scale)
         if self.flush_every and self.t % self.flush_every == 0:
             for buf in (self.m, self.v):
                 buf.masked_fill_(buf.abs() < self.FLUSH, 0.0)
 
-    def _step_fused(self, grad: Tensor) -> None:
+    def _step_fused(self, grad: Tensor, lr_scale: float) -> None:
         b1, b2 = self.betas
         step = torch.tensor(float(self.t), device=self.param.device)
         for lr, sl in self._fused_groups():
@@ -190,7 +191,7 @@ class BatchedAdam:
                 [self.v[sl]],
                 [],
                 [step],
-                lr=lr,
+                lr=lr * lr_scale,
                 beta1=b1,
                 beta2=b2,
                 weight_decay=0.0,
@@ -215,7 +216,7 @@ class BatchedAdam:
             self._split_ok[n_threads] = ok
         return self._blocks if ok else self._rows
 
-    def _step_plain(self, grad: Tensor) -> None:
+    def _step_plain(self, grad: Tensor, lr_scale: float) -> None:
         """The fused kernel's formula, op by op, with plain ``+ - * / sqrt`` only: no
         ``addcmul``/``lerp``/``alpha=``, whose SIMD body may use FMA where the scalar tail does
         not."""
@@ -224,7 +225,8 @@ class BatchedAdam:
         self.v.mul_(b2).add_(grad * grad * (1 - b2))
         bc1 = 1 - b1**self.t
         bc2_sqrt = math.sqrt(1 - b2**self.t)
-        step_size = torch.as_tensor(self.lr / bc1, dtype=self.param.dtype, device=self.param.device)
+        lr = self.lr * lr_scale
+        step_size = torch.as_tensor(lr / bc1, dtype=self.param.dtype, device=self.param.device)
         denom = (self.v.sqrt() / bc2_sqrt).add_(self.eps)
         self.param.sub_(self.m * step_size.unsqueeze(1) / denom)
 
@@ -416,9 +418,10 @@ class BatchedDQN:
         return select_actions(q, eps, rngs)
 
     # ------------------------------------------------------------- learning
-    def update(self, batch: dict[str, Tensor]) -> UpdateStats:
+    def update(self, batch: dict[str, Tensor], lr_scale: float = 1.0) -> UpdateStats:
         """One gradient step of every network on its run's minibatch (``BatchedReplay.sample``:
-        ``[R, B, N, ...]``; with n-step replay ``rewards [R, B, n, N]`` and ``steps [R, B]``)."""
+        ``[R, B, N, ...]``; with n-step replay ``rewards [R, B, n, N]`` and ``steps [R, B]``),
+        each network's learning rate times ``lr_scale`` (the annealing schedule's factor)."""
         f32 = torch.float32
         obs = self._to_nets(self._with_id(batch["obs"].to(self.device, f32)), f32)
         next_obs = self._to_nets(self._with_id(batch["next_obs"].to(self.device, f32)), f32)
@@ -449,7 +452,7 @@ class BatchedDQN:
                 norm = row_norm(grad)
             else:
                 norm = clip_rows_(grad, self.max_grad_norm)
-            self.optim.step(grad)
+            self.optim.step(grad, lr_scale)
         return UpdateStats(loss.detach(), q_sa.detach().mean(1), norm)
 
     @torch.no_grad()

@@ -112,6 +112,7 @@ class Schedule(NamedTuple):
     eps_start: list[float]
     eps_end: list[float]
     eps_duration: list[int]
+    lr_anneal: float
 
     @classmethod
     def of(cls, cfgs: list[DictConfig], schedule_steps: list[int]) -> Schedule:
@@ -132,11 +133,16 @@ class Schedule(NamedTuple):
             eps_start=per_run(cfgs, "algo.eps_start", float),
             eps_end=per_run(cfgs, "algo.eps_end", float),
             eps_duration=durations,
+            lr_anneal=float(shared(cfgs, "algo.lr_anneal")),
         )
 
     def epsilon(self, t: int) -> np.ndarray:
         """Each run's exploration rate at step t (CleanRL's linear schedule), one array op."""
         return linear_epsilon(t, self.eps_start, self.eps_end, self.eps_duration)
+
+    def lr_scale(self, step: int) -> float:
+        """The factor on every run's lr at `step`: 1 - lr_anneal * step / T (1.0 when off)."""
+        return 1.0 - self.lr_anneal * step / self.total_steps if self.lr_anneal else 1.0
 
 
 def _train_lockstep(
@@ -215,7 +221,8 @@ def rl_loop(
         if step > sched.learning_starts and step % sched.train_freq == 0:
             # eq. 5 on the eq. 7 (DQN) / eq. 8 (Double DQN) target: BatchedDQN.update -> td_target
             batch = replay.sample(sched.batch_size, pack.replay_rngs, sched.n_step)
-            stats = learner.update(batch)  # n-step: eq. 7 / 8 on the n-step return
+            # n-step: eq. 7 / 8 on the n-step return; lr times the pack's annealing factor
+            stats = learner.update(batch, sched.lr_scale(step))
             counters.add_update(stats)
         if step % sched.target_update == 0:
             learner.sync_target()  # theta^- <- theta (Polyak with algo.tau < 1)

@@ -38,6 +38,7 @@ PACK_KEYS: tuple[str, ...] = (
     "algo.learning_starts",  # the lockstep schedule of updates and target syncs
     "algo.train_freq",
     "algo.target_update",
+    "algo.lr_anneal",  # one learning-rate factor per update for the whole pack
     "train.total_steps",  # runs step together from start to end
     "train.eval_every",  # evaluation and checkpoints happen for the whole pack at once
     "train.eval_episodes",
