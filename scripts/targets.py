@@ -1,6 +1,6 @@
 """The learning targets (docs/learning.md) for every run of a sweep: greedy deliveries and collapse.
 
-    python scripts/targets.py results/paper-plus [--episodes 20] [--out FILE.md]
+    python scripts/targets.py results/paper-plus-v2 [--episodes 20] [--out FILE.md]
 
 Per run: greedy deliveries per episode (both robots) over `--episodes` episodes of its final
 policy.pt (`wmarl eval`'s scoring, seed 0), the last point of its eval curve (eval.csv), the best

@@ -70,6 +70,27 @@ VARIANTS: dict[str, list[str]] = {
     "r5_sr2_eps01": [*PRESET, "env.sensor_range=2", "algo.eps_end=0.01"],
     "r5_sr3": [*PRESET, "env.sensor_range=3"],
     "r5_freq2": [*PRESET, "algo.train_freq=2"],
+    # round 6: round 5's winners combined, seeds 100-102 at 1M
+    "r6_eps01_g995": [*PRESET, "algo.eps_end=0.01", "algo.gamma=0.995"],
+    "r6_eps0": [*PRESET, "algo.eps_end=0.0"],
+    "r6_eps01_f01": [*PRESET, "algo.eps_end=0.01", "algo.eps_fraction=0.1"],
+    "r6_eps01_anneal": [*PRESET, "algo.eps_end=0.01", "algo.lr_anneal=1.0"],
+    "r6_eps01_g995_anneal": [
+        *PRESET,
+        "algo.eps_end=0.01",
+        "algo.gamma=0.995",
+        "algo.lr_anneal=1.0",
+    ],
+    "r6_eps01_sr3": [*PRESET, "algo.eps_end=0.01", "env.sensor_range=3"],
+    "r6_eps01_g995_sr3": [*PRESET, "algo.eps_end=0.01", "algo.gamma=0.995", "env.sensor_range=3"],
+    "r6_eps01_sr3_anneal": [
+        *PRESET,
+        "algo.eps_end=0.01",
+        "env.sensor_range=3",
+        "algo.lr_anneal=1.0",
+    ],
+    "r6_anneal": [*PRESET, "algo.lr_anneal=1.0"],  # v2 without its epsilon floor
+    "r6_eps01_freq2": [*PRESET, "algo.eps_end=0.01", "algo.train_freq=2"],
     # the dual tables for the preset: shipped (chosen for the paper's learner), first guess, middle
     "dual_shipped": [*PRESET, "reward=dual"],
     "dual_first": [

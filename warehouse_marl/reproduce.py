@@ -3,7 +3,7 @@
     wmarl reproduce              paper scale (conf/train/paper.yaml: 20 runs x 1M) -> results/paper
     wmarl reproduce --demo       the same pipeline at demo scale (a few minutes)  -> results/demo
     wmarl reproduce --plus       the same grid with the tuned learners (algo=dqn_plus,ddqn_plus,
-                                 docs/learning.md) -> results/paper-plus, its report setting each
+                                 docs/learning.md) -> results/paper-plus-v2, its report setting each
                                  claim's verdict beside the paper-faithful sweep's
     wmarl reproduce -- seed=5,6  extra Hydra overrides for the sweep
 
@@ -21,6 +21,10 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+# the tuned grid's directory suffix: results/paper-plus holds v1 of the presets (eps_end 0.05, no
+# lr annealing; its runs' config.yaml record every value), v2 is conf/algo/dqn_plus.yaml now
+PLUS_NAME = "plus-v2"
 
 
 def hardware() -> str:
@@ -87,12 +91,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--plus",
         action="store_true",
-        help="the tuned learners' grid (algo=dqn_plus,ddqn_plus) -> results/<scale>-plus",
+        help="the tuned learners' grid (algo=dqn_plus,ddqn_plus) -> results/<scale>-plus-v2",
     )
     p.add_argument("overrides", nargs="*", help="extra Hydra overrides for the sweep")
     args = p.parse_args(argv)
     scale = "demo" if args.demo else "paper"
-    name = args.name or (f"{scale}-plus" if args.plus else scale)
+    name = args.name or (f"{scale}-{PLUS_NAME}" if args.plus else scale)
     # the --plus report compares with the paper-faithful sweep of the same scale, if it is there
     versus = [Path(args.results_dir) / scale] if args.plus else []
     versus = [v for v in versus if v.is_dir() and v.name != name]

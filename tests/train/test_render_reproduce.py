@@ -55,7 +55,7 @@ def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_pape
         "reproduce", "--demo", "--plus", "--results-dir", str(tmp_path), *common, timeout=600
     )
     assert p.returncode == 0, p.stderr[-3000:]
-    plus = tmp_path / "demo-plus"
+    plus = tmp_path / "demo-plus-v2"
     algos = {
         json.loads((d / "summary.json").read_text())["run"].split("-")[0]
         for d in plus.iterdir()
@@ -63,4 +63,4 @@ def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_pape
     }
     assert algos == {"dqn_plus", "ddqn_plus"}
     report = (plus / "report.md").read_text()
-    assert "demo" in report and "demo-plus" in report  # both sweeps' verdicts, side by side
+    assert "demo" in report and "demo-plus-v2" in report  # both sweeps' verdicts, side by side

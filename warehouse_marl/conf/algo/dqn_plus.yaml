@@ -15,5 +15,7 @@ agent_id: true           # with share_params: which robot is acting (EPyMARL obs
 normalize_obs: true      # x, y in [0, 1] like every other feature
 train_freq: 4            # CleanRL dqn.py's Atari setting; 10 (the paper preset's) was worse (ablation)
 loss: huber              # Mnih et al. 2015's error clipping
-eps_fraction: 0.2        # epsilon 1 -> 0.05 over the first 200k of 1M steps
+eps_fraction: 0.2        # epsilon 1 -> eps_end over the first 200k of 1M steps
+eps_end: 0.01            # v2, r5: 0.01 beat 0.05 (greedy 11.8 vs 6.9 at 1M, seeds 100-102)
+lr_anneal: 1.0           # v2, r6: lr -> 0 linearly (CleanRL ppo's anneal_lr); greedy 14.8 at 1M
 action_gap: 0.9          # advantage learning (Bellemare et al. 2016): the diagnosed Q gaps are ~0.001
