@@ -48,13 +48,17 @@ FAST = [
 ]
 
 # round 4: the preset, and each option removed in turn. The r4 / abl / dualtab runs were trained
-# with PRESET spelled out as [*FAST, "algo.lr=0.0003", "algo.action_gap=0.9"]; conf/algo/ddqn_plus
-# holds exactly those values (only algo.name differs), so the preset now has that one home.
-PRESET = ["algo=ddqn_plus"]
+# with PRESET spelled out as [*FAST, "algo.lr=0.0003", "algo.action_gap=0.9"]: v1 of
+# conf/algo/ddqn_plus (only algo.name differs). Rounds 4-6 and abl1m_* ran on v1; the preset is now
+# v2 (eps_end 0.01, lr_anneal 1.0), so PRESET spells v1 out on top of it and every variant below
+# still names the runs it made. (r6e/r6_anneal ran after the switch, so it trained v2 itself: its
+# CSVs are byte-identical to r6b/r6_eps01_anneal's, trained in another pack.)
+PRESET = ["algo=ddqn_plus", "algo.eps_end=0.05", "algo.lr_anneal=0"]
 
 VARIANTS: dict[str, list[str]] = {
     "preset_ddqn": PRESET,
-    "preset_dqn": ["algo=dqn_plus"],
+    "preset_dqn": ["algo=dqn_plus", "algo.eps_end=0.05", "algo.lr_anneal=0"],
+    "preset_v2": ["algo=ddqn_plus"],
     "abl_no_nstep": [*PRESET, "algo.n_step=1"],
     "abl_no_dueling": [*PRESET, "algo.dueling=false"],
     "abl_no_share": [*PRESET, "algo.share_params=false", "algo.agent_id=false"],
