@@ -53,11 +53,12 @@ FAST = [
 # v2 (eps_end 0.01, lr_anneal 1.0), so PRESET spells v1 out on top of it and every variant below
 # still names the runs it made. (r6e/r6_anneal ran after the switch, so it trained v2 itself: its
 # CSVs are byte-identical to r6b/r6_eps01_anneal's, trained in another pack.)
-PRESET = ["algo=ddqn_plus", "algo.eps_end=0.05", "algo.lr_anneal=0"]
+V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0"]  # v2's two changes undone
+PRESET = ["algo=ddqn_plus", *V1]
 
 VARIANTS: dict[str, list[str]] = {
     "preset_ddqn": PRESET,
-    "preset_dqn": ["algo=dqn_plus", "algo.eps_end=0.05", "algo.lr_anneal=0"],
+    "preset_dqn": ["algo=dqn_plus", *V1],
     "preset_v2": ["algo=ddqn_plus"],
     "abl_no_nstep": [*PRESET, "algo.n_step=1"],
     "abl_no_dueling": [*PRESET, "algo.dueling=false"],

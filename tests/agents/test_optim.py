@@ -32,8 +32,11 @@ def test_per_network_max_norm_and_row_norm() -> None:
     torch.testing.assert_close(row_norm(grad), torch.tensor([12.0, 24.0]))
 
 
+@pytest.mark.parametrize("anneal", [False, True], ids=["constant", "lr_scale"])
 @pytest.mark.parametrize("fused", [True, False])
-def test_adam_matches_torch_adam_per_network(fused: bool) -> None:
+def test_adam_matches_torch_adam_per_network(fused: bool, anneal: bool) -> None:
+    """Per row, torch's Adam; with ``step(grad, s)`` torch's Adam whose lr is set to lr * s before
+    that step (algo.lr_anneal)."""
     lrs = [8e-4, 1e-2, 8e-4]
     g = torch.Generator().manual_seed(1)
     p0 = torch.randn(3, 64, generator=g)
@@ -41,48 +44,16 @@ def test_adam_matches_torch_adam_per_network(fused: bool) -> None:
     opt = BatchedAdam(param, lrs, fused=fused)
     refs = [nn.Parameter(p0[k].clone()) for k in range(3)]
     ref_opts = [torch.optim.Adam([refs[k]], lr=lrs[k]) for k in range(3)]
-    for _ in range(30):
+    for i in range(30):
+        scale = 1.0 - i / 30 if anneal else 1.0
         grad = torch.randn(3, 64, generator=g)
-        opt.step(grad)
+        opt.step(grad, scale)
         for k in range(3):
+            ref_opts[k].param_groups[0]["lr"] = lrs[k] * scale
             refs[k].grad = grad[k].clone()
             ref_opts[k].step()
     for k in range(3):
         torch.testing.assert_close(param[k], refs[k].detach(), rtol=1e-5, atol=1e-6)
-
-
-@pytest.mark.parametrize("fused", [True, False])
-def test_adam_lr_scale_is_a_learning_rate_schedule(fused: bool) -> None:
-    """step(grad, s) is torch's Adam with its lr set to lr * s before that step (algo.lr_anneal)."""
-    lrs = [8e-4, 1e-2]
-    g = torch.Generator().manual_seed(3)
-    p0 = torch.randn(2, 64, generator=g)
-    param = p0.clone()
-    opt = BatchedAdam(param, lrs, fused=fused)
-    refs = [nn.Parameter(p0[k].clone()) for k in range(2)]
-    ref_opts = [torch.optim.Adam([refs[k]], lr=lrs[k]) for k in range(2)]
-    for i in range(20):
-        scale = 1.0 - i / 20
-        grad = torch.randn(2, 64, generator=g)
-        opt.step(grad, scale)
-        for k in range(2):
-            ref_opts[k].param_groups[0]["lr"] = lrs[k] * scale
-            refs[k].grad = grad[k].clone()
-            ref_opts[k].step()
-    for k in range(2):
-        torch.testing.assert_close(param[k], refs[k].detach(), rtol=1e-5, atol=1e-6)
-    assert not torch.allclose(param, _unscaled_adam(p0, lrs, fused, g_seed=3))
-
-
-def _unscaled_adam(p0: torch.Tensor, lrs: list[float], fused: bool, g_seed: int):
-    """The same 20 steps without the schedule (the test above must see a difference)."""
-    g = torch.Generator().manual_seed(g_seed)
-    torch.randn(2, 64, generator=g)
-    param = p0.clone()
-    opt = BatchedAdam(param, lrs, fused=fused)
-    for _ in range(20):
-        opt.step(torch.randn(2, 64, generator=g))
-    return param
 
 
 def test_adam_rows_independent_and_flush() -> None:
