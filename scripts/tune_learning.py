@@ -55,11 +55,23 @@ FAST = [
 # CSVs are byte-identical to r6b/r6_eps01_anneal's, trained in another pack.)
 V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0"]  # v2's two changes undone
 PRESET = ["algo=ddqn_plus", *V1]
+V2 = ["algo=ddqn_plus"]  # the preset as shipped since round 6
+# candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
+DUAL_FIRST = [
+    "reward=dual",
+    "reward.rm1={reach:0.3,pick:0.3,deliver:0.3,return:0.1}",
+    "reward.rm2={reach:0.1,pick:0.1,deliver:0.5,return:0.3}",
+]
+DUAL_MIDDLE = [
+    "reward=dual",
+    "reward.rm1={reach:0.15,pick:0.15,deliver:0.6,return:0.1}",
+    "reward.rm2={reach:0.05,pick:0.05,deliver:0.6,return:0.3}",
+]
 
 VARIANTS: dict[str, list[str]] = {
     "preset_ddqn": PRESET,
     "preset_dqn": ["algo=dqn_plus", *V1],
-    "preset_v2": ["algo=ddqn_plus"],
+    "preset_v2": V2,
     "abl_no_nstep": [*PRESET, "algo.n_step=1"],
     "abl_no_dueling": [*PRESET, "algo.dueling=false"],
     "abl_no_share": [*PRESET, "algo.share_params=false", "algo.agent_id=false"],
@@ -98,18 +110,21 @@ VARIANTS: dict[str, list[str]] = {
     "r6_eps01_freq2": [*PRESET, "algo.eps_end=0.01", "algo.train_freq=2"],
     # the dual tables for the preset: shipped (chosen for the paper's learner), first guess, middle
     "dual_shipped": [*PRESET, "reward=dual"],
-    "dual_first": [
-        *PRESET,
-        "reward=dual",
-        "reward.rm1={reach:0.3,pick:0.3,deliver:0.3,return:0.1}",
-        "reward.rm2={reach:0.1,pick:0.1,deliver:0.5,return:0.3}",
-    ],
-    "dual_middle": [
-        *PRESET,
-        "reward=dual",
-        "reward.rm1={reach:0.15,pick:0.15,deliver:0.6,return:0.1}",
-        "reward.rm2={reach:0.05,pick:0.05,deliver:0.6,return:0.3}",
-    ],
+    "dual_first": [*PRESET, *DUAL_FIRST],
+    "dual_middle": [*PRESET, *DUAL_MIDDLE],
+    # round 7: v2 with each option removed in turn (the ablation of the preset as shipped), and the
+    # dual tables re-chosen for v2; seeds 100-102 at 1M. v2 itself is r6b/r6_eps01_anneal.
+    "v2_no_al": [*V2, "algo.action_gap=0.0"],
+    "v2_eps05": [*V2, "algo.eps_end=0.05"],
+    "v2_no_nstep": [*V2, "algo.n_step=1"],
+    "v2_no_share": [*V2, "algo.share_params=false", "algo.agent_id=false"],
+    "v2_no_norm": [*V2, "algo.normalize_obs=false"],
+    "v2_no_dueling": [*V2, "algo.dueling=false"],
+    "v2_mse": [*V2, "algo.loss=mse"],
+    "v2_freq10": [*V2, "algo.train_freq=10"],
+    "v2_dual_shipped": [*V2, "reward=dual"],
+    "v2_dual_first": [*V2, *DUAL_FIRST],
+    "v2_dual_middle": [*V2, *DUAL_MIDDLE],
     "base": [],
     "plus": PLUS,
     "plus_lr1e3": [*PLUS, "algo.lr=0.001"],
