@@ -46,6 +46,8 @@ def main() -> None:
     p.add_argument("--epsilon", type=float, default=0.0)
     p.add_argument("--seed", type=int, default=12345)
     args = p.parse_args()
+    from warehouse_marl.agents import select_actions
+
     cfg, env, learner, step = load(args.run_dir)
     N = env.n_agents
     rng = [np.random.default_rng(args.seed)]
@@ -62,9 +64,12 @@ def main() -> None:
         q = learner.q_values(obs)[0].numpy()  # [N, A]
         top2 = np.sort(q, -1)[:, -2:]
         gaps.append(top2[:, 1] - top2[:, 0])
-        act = learner.act(obs, args.epsilon, rng) if args.epsilon > 0 else q.argmax(-1)[None]
+        # from the same Q (a recurrent learner's q_values moves its state on: call it once)
+        act = select_actions(q[None], args.epsilon, rng) if args.epsilon > 0 else q.argmax(-1)[None]
         before = obs.copy()
         obs, _, _, _, info = env.step(act)
+        if info["done"].any():
+            learner.end_episodes(info["done"])
         same = np.all(info["final_obs"][0, :, :8] == before[0, :, :8], axis=-1)  # own state
         counts[np.arange(N), act[0]] += 1
         still += same

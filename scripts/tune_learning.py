@@ -56,6 +56,7 @@ FAST = [
 V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0"]  # v2's two changes undone
 PRESET = ["algo=ddqn_plus", *V1]
 V2 = ["algo=ddqn_plus"]  # the preset as shipped since round 6
+DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
     "reward=dual",
@@ -125,6 +126,12 @@ VARIANTS: dict[str, list[str]] = {
     "v2_dual_shipped": [*V2, "reward=dual"],
     "v2_dual_first": [*V2, *DUAL_FIRST],
     "v2_dual_middle": [*V2, *DUAL_MIDDLE],
+    # round 8: DRQN on v2 (a GRU as the last hidden layer; sequence replay with burn-in), at v2's
+    # replay ratio (8 replayed transitions per env step) with 4x fewer, 4x larger updates; and the
+    # feed-forward v2 on that same update schedule, to tell recurrence from the schedule
+    "r8_drqn16": [*V2, *DRQN, "algo.seq_len=16", "algo.burn_in=8", "algo.batch_size=8"],
+    "r8_drqn8": [*V2, *DRQN, "algo.seq_len=8", "algo.burn_in=4", "algo.batch_size=16"],
+    "r8_ff_b128f16": [*V2, "algo.batch_size=128", "algo.train_freq=16"],
     "base": [],
     "plus": PLUS,
     "plus_lr1e3": [*PLUS, "algo.lr=0.001"],

@@ -63,6 +63,9 @@ class AlgoConfig:
     adam_eps: float = 1e-8  # torch's Adam default
     action_gap: float = 0.0  # advantage learning alpha (Bellemare et al. 2016); 0 = off
     lr_anneal: float = 0.0  # lr(t) = lr (1 - lr_anneal t / T); 1 = CleanRL ppo's anneal_lr; 0 = off
+    recurrent: bool = False  # DRQN: the last hidden layer a GRU cell (EPyMARL's RNNAgent)
+    seq_len: int = 16  # recurrent: trained rows per replayed sequence (batch_size sequences)
+    burn_in: int = 8  # recurrent: rows before them that only warm the state (R2D2 burn-in)
 
 
 @dataclass
@@ -210,6 +213,16 @@ def _check_algo(cfg: Any) -> None:
     _in_range(cfg, "algo.adam_eps", 0, math.inf, lo_open=True, hi_open=True)
     _in_range(cfg, "algo.action_gap", 0, 1)
     _in_range(cfg, "algo.lr_anneal", 0, 1)
+    _int_at_least(cfg, "algo.seq_len", 1)
+    _int_at_least(cfg, "algo.burn_in", 0)
+    if cfg.algo.recurrent:
+        window = cfg.algo.burn_in + cfg.algo.seq_len + cfg.algo.n_step - 1
+        for key in ("learning_starts", "buffer_size"):
+            if cfg.algo[key] < window:
+                raise ConfigError(
+                    f"algo.{key} = {cfg.algo[key]}: a recurrent learner needs >= one replayed "
+                    f"window of algo.burn_in + algo.seq_len + algo.n_step - 1 = {window} rows"
+                )
     if cfg.algo.batch_size > cfg.algo.buffer_size:
         raise ConfigError(
             f"algo.batch_size = {cfg.algo.batch_size}: must be <= algo.buffer_size = "

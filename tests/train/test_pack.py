@@ -34,9 +34,14 @@ OPTIONS = [
     "algo.loss=huber",
     "algo.lr_anneal=0.9",
 ]
+# DRQN on top: GRU states, sequence replay with burn-in (and the n-step returns inside windows)
+RECURRENT = [*OPTIONS, "algo.recurrent=true", "algo.seq_len=4", "algo.burn_in=2"]
+CASES = pytest.mark.parametrize(
+    "options", [[], OPTIONS, RECURRENT], ids=["paper", "options", "recurrent"]
+)
 
 
-@pytest.mark.parametrize("options", [[], OPTIONS], ids=["paper", "options"])
+@CASES
 def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory, options):
     target = cfg_factory(
         "algo=ddqn",
@@ -92,16 +97,19 @@ def test_pack_with_duplicate_runs_is_refused(cfg_factory):
         check_pack([cfg_factory("seed=0"), cfg_factory("seed=0")])
 
 
-@pytest.mark.parametrize("options", [[], OPTIONS], ids=["paper", "options"])
+@CASES
 def test_sigkill_mid_training_then_resume_gives_the_uninterrupted_numbers(
     tmp_path, cfg_factory, small_overrides, run_cli, options
 ):
+    # episodes are 100 steps: the recurrent case checkpoints mid-episode, so that the robots'
+    # GRU states must come back from the checkpoint (they are zero at episode starts)
+    every = 350 if "algo.recurrent=true" in options else 500
     over = [
         "algo=dqn",
         "reward=dual",
         "seed=2",
         "train.total_steps=4000",
-        "train.checkpoint_every=500",
+        f"train.checkpoint_every={every}",
         *options,
     ]
     ref = cfg_factory(*over, "name=ref")

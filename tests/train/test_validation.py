@@ -45,6 +45,11 @@ BAD = [
     (["algo.layer_norm=sometimes"], "algo.layer_norm"),
     (["algo.agent_id=yes_please"], "algo.agent_id"),
     (["algo.normalize_obs=0.5"], "algo.normalize_obs"),
+    (["algo.recurrent=sometimes"], "algo.recurrent"),
+    (["algo.seq_len=0"], "algo.seq_len"),
+    (["algo.burn_in=-1"], "algo.burn_in"),
+    (["algo.recurrent=true", "algo.seq_len=64", "algo.learning_starts=32"], "algo.learning_starts"),
+    (["algo.recurrent=true", "algo.buffer_size=20", "algo.batch_size=8"], "algo.buffer_size"),
 ]
 
 

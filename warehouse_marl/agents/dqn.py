@@ -13,9 +13,10 @@ are laid out so that no network's elements fall into a tail (rows padded to 64 f
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
@@ -310,6 +311,7 @@ class BatchedDQN:
         agent_id: bool = _ALGO.agent_id,
         dueling: bool = _ALGO.dueling,
         layer_norm: bool = _ALGO.layer_norm,
+        recurrent: bool = _ALGO.recurrent,
         input_scale: Sequence[float] | np.ndarray | None = None,
         device: str | torch.device = "cpu",
     ) -> None:
@@ -364,11 +366,15 @@ class BatchedDQN:
             network_seeds(self.seeds, N, share_params),
             dueling=dueling,
             layer_norm=layer_norm,
+            recurrent=recurrent,
             input_scale=input_scale,
             requires_grad=True,
             device=dev,
         )
         self.target = self.online.copy(requires_grad=False)
+        # DRQN: the acting GRU state [K, M, H] of every robot (None: zeros, or feed-forward)
+        self.recurrent = bool(recurrent)
+        self.h: Tensor | None = None
         lr_net = np.repeat(_per_run(lr, R, "lr"), self.nets_per_run)
         self.optim = BatchedAdam(self.online.flat, lr_net, adam_betas, adam_eps)
 
@@ -396,11 +402,36 @@ class BatchedDQN:
     # --------------------------------------------------------------- acting
     @torch.no_grad()
     def q_values(self, obs: ArrayLike | Tensor) -> Tensor:
-        """Online Q-values ``[R, N, A]`` for one observation per agent ``obs [R, N, D]``."""
+        """Online Q-values ``[R, N, A]`` for one observation per agent ``obs [R, N, D]``.
+
+        Recurrent: the observation is the next step of each robot's episode, and the acting
+        state ``h`` moves on (``end_episodes`` zeroes it when an episode ends)."""
         x = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
         x = self._with_id(x.reshape(self.R, self.N, self.obs_dim))
         x = x.reshape(self.K, -1, self.online.obs_dim)  # [R*N, 1, D], or [R, N, D] when shared
-        return self.online(x).reshape(self.R, self.N, self.n_actions)
+        if not self.recurrent:
+            return self.online(x).reshape(self.R, self.N, self.n_actions)
+        h = self.online.zero_state(x.shape[1]) if self.h is None else self.h
+        q, self.h = self.online.step(x, h)
+        return q.reshape(self.R, self.N, self.n_actions)
+
+    @torch.no_grad()
+    def end_episodes(self, done: ArrayLike) -> None:
+        """Zero the acting state of the runs whose episode ended (``done [R]``); feed-forward
+        learners have none."""
+        if self.h is not None:
+            rows = self.run_rows(np.flatnonzero(np.asarray(done)).tolist())
+            self.h[rows] = 0.0
+
+    @contextlib.contextmanager
+    def fresh_state(self) -> Iterator[None]:
+        """Act from zero states inside the block (evaluation episodes), then give the training
+        episodes their states back."""
+        saved, self.h = self.h, None
+        try:
+            yield
+        finally:
+            self.h = saved
 
     def act(
         self,
@@ -421,7 +452,11 @@ class BatchedDQN:
     def update(self, batch: dict[str, Tensor], lr_scale: float = 1.0) -> UpdateStats:
         """One gradient step of every network on its run's minibatch (``BatchedReplay.sample``:
         ``[R, B, N, ...]``; with n-step replay ``rewards [R, B, n, N]`` and ``steps [R, B]``),
-        each network's learning rate times ``lr_scale`` (the annealing schedule's factor)."""
+        each network's learning rate times ``lr_scale`` (the annealing schedule's factor).
+        Recurrent learners take ``BatchedReplay.sample_sequences`` batches (``_sequence_loss``)."""
+        if self.recurrent:
+            loss, q_sa = self._sequence_loss(batch)
+            return self._descend(loss, q_sa, lr_scale)
         f32 = torch.float32
         obs = self._to_nets(self._with_id(batch["obs"].to(self.device, f32)), f32)
         next_obs = self._to_nets(self._with_id(batch["next_obs"].to(self.device, f32)), f32)
@@ -446,6 +481,68 @@ class BatchedDQN:
         with torch.enable_grad():  # callers may be inside no_grad (benchmarks)
             q_sa = self.online(obs).gather(2, actions.unsqueeze(2)).squeeze(2)
             loss = td_loss(q_sa, y, self.loss_kind)  # eq. 5, per network
+        return self._descend(loss, q_sa, lr_scale)
+
+    def _sequence_loss(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
+        """DRQN's loss (eq. 5 on eq. 7 / 8, n-step) over replayed sequences (R2D2's zero start
+        state with burn-in, Kapturowski et al. 2019): both networks unroll their GRU from zeros
+        over the burn-in rows (no gradient), then over the trained rows; Q(s', .) of a trained row
+        is one more GRU step on its stored next observation, from the state after s, so an
+        episode's true last observation is used, as in the feed-forward update. Per network:
+        ``(loss [K], Q(s, a) [K, B * L])``."""
+        f32 = torch.float32
+
+        def nets(x: Tensor, dtype: torch.dtype = f32) -> Tensor:  # [R,B,T,N,..] -> [K,B',T,..]
+            return self._to_nets(x.movedim(3, 2), dtype)
+
+        def per_env(x: Tensor, dtype: torch.dtype) -> Tensor:  # [R, B, T] -> [K, B', T]
+            return self._to_nets(x.unsqueeze(2).expand(x.shape[0], x.shape[1], self.N, -1), dtype)
+
+        obs = nets(self._with_id(batch["obs"].to(self.device, f32)))  # [K, B', W, D]
+        next_obs = nets(self._with_id(batch["next_obs"].to(self.device, f32)))  # rows b..W-1
+        resets = per_env(batch["resets"], torch.bool)  # [K, B', W]
+        actions = nets(batch["actions"], torch.int64)  # [K, B', L]
+        rewards = nets(batch["rewards"].movedim(4, 3), f32)  # [R, B, L, N, n] -> [K, B', L, n]
+        steps, boot, term = (per_env(batch[k], f32) for k in ("steps", "boot", "terminated"))
+        K, B, L = actions.shape
+        b = obs.shape[2] - next_obs.shape[2]  # burn-in rows
+        flat = (K, B * L)
+
+        def at_boot(q: Tensor) -> Tensor:  # [K, B', W-b, A] -> Q at each row's bootstrap row
+            idx = boot.long().unsqueeze(-1).expand(K, B, L, q.shape[-1])
+            return q.gather(2, idx).reshape(*flat, -1)
+
+        with torch.no_grad():
+            h_t = self.target.unroll(obs, resets)  # theta^-'s own burn-in, then the rest
+            gi = self.target.gru_input(next_obs.reshape(K, -1, next_obs.shape[-1]))
+            h_next = self.target.gru_step(gi, h_t[:, :, b:].reshape(K, -1, h_t.shape[-1]))
+            q_next_target = at_boot(self.target.head(h_next).reshape(K, B, -1, self.n_actions))
+            h0 = self.online.unroll(obs[:, :, :b], resets[:, :, :b])[:, :, -1] if b else None
+        with torch.enable_grad():
+            h_o = self.online.unroll(obs[:, :, b:], resets[:, :, b:], h0)  # [K, B', W-b, H]
+            q = self.online.head(h_o[:, :, :L])
+            q_sa = q.gather(3, actions.unsqueeze(3)).reshape(flat)
+        with torch.no_grad():
+            q_next_online = None
+            if self.any_double:  # eq. 8's argmax by theta, from theta's own states
+                h_flat = h_o.detach().reshape(K, -1, h_o.shape[-1])
+                gi = self.online.gru_input(next_obs.reshape(K, -1, next_obs.shape[-1]))
+                q_on = self.online.head(self.online.gru_step(gi, h_flat))
+                q_next_online = at_boot(q_on.reshape(K, B, -1, self.n_actions))
+            ret, gamma = n_step_return(
+                rewards.reshape(*flat, -1), steps.reshape(flat), self._gamma_col
+            )
+            double = self._double_col if self.any_double else False
+            y = td_target(ret, term.reshape(flat), q_next_target, q_next_online, gamma, double)
+            if self.any_gap:  # advantage learning on theta^-'s Q(s, .)
+                q_t = self.target.head(h_t[:, :, b : b + L]).reshape(*flat, -1)
+                y = y - self._gap_col * advantage_gap(q_t, actions.reshape(flat))
+        with torch.enable_grad():
+            loss = td_loss(q_sa, y, self.loss_kind)
+        return loss, q_sa
+
+    def _descend(self, loss: Tensor, q_sa: Tensor, lr_scale: float) -> UpdateStats:
+        """The gradient of each network's loss, clipped per network, and one Adam step."""
         with torch.no_grad():
             grad = self.online.loss_grad(loss)
             if self.max_grad_norm is None:
@@ -486,6 +583,7 @@ class BatchedDQN:
             "adam_m": take(self.optim.m),
             "adam_v": take(self.optim.v),
             "adam_step": self.optim.t,
+            "hidden": None if self.h is None else take(self.h),  # DRQN's acting states
             "seeds": seeds,
             "n_agents": self.N,
             "share_params": self.share_params,
@@ -498,6 +596,7 @@ class BatchedDQN:
             "dueling": self.online.dueling,
             "layer_norm": self.online.layer_norm,
             "agent_id": self.agent_id,
+            "recurrent": self.recurrent,
         }
 
     @torch.no_grad()
@@ -505,7 +604,8 @@ class BatchedDQN:
         """Restore ``state_dict`` into all runs, or into ``runs`` of this pack (in order)."""
         if [tuple(s) for s in state["layer_sizes"]] != self.online.layer_sizes:
             raise ValueError(f"network shape mismatch: {state['layer_sizes']}")
-        if state.get("net_options", self._net_options()) != self._net_options():
+        options = {"recurrent": False, **state.get("net_options", self._net_options())}
+        if options != self._net_options():
             raise ValueError(f"network options mismatch: {state['net_options']}")
         if state["n_agents"] != self.N or state["share_params"] != self.share_params:
             raise ValueError("n_agents / share_params mismatch")
@@ -521,6 +621,13 @@ class BatchedDQN:
                 raise ValueError(f"{key}: shape {tuple(src.shape)} != {tuple(buf[rows].shape)}")
             buf[rows] = src.to(buf.device, buf.dtype)
         self.optim.t = int(state["adam_step"])
+        hidden = state.get("hidden")
+        if hidden is not None:
+            if self.h is None:
+                self.h = self.online.zero_state(hidden.shape[1])
+            self.h[rows] = torch.as_tensor(hidden).to(self.device, self.h.dtype)
+        elif self.h is not None:
+            self.h[rows] = 0.0
         if runs is None:
             self.seeds = list(state["seeds"])
         else:

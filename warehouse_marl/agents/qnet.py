@@ -13,6 +13,14 @@ The network (``hidden`` widths, ReLU)::
     Q = h W_q + b_q                                       plain head
     Q = V(h) + A(h) - mean_a A(h, a)                      ``dueling`` (Wang et al. 2016, eq. 9)
 
+With ``recurrent`` the last hidden layer is a GRU cell instead (DRQN, Hausknecht & Stone 2015; as
+EPyMARL's RNNAgent: fc -> ReLU -> GRUCell -> head), ``torch.nn.GRUCell``'s equations::
+
+    r = sigmoid(x W_ir + b_ir + h W_hr + b_hr)
+    z = sigmoid(x W_iz + b_iz + h W_hz + b_hz)
+    n = tanh(x W_in + b_in + r * (h W_hn + b_hn))
+    h' = (1 - z) * n + z * h
+
 Gradients come from autograd on the parameter views (``loss_grad``); the hand-written backward
 this module had before it gained options was removed (issue: keep it only if it is >= 1.3x
 faster). Measured side by side (both on one loaded 2-core machine, medians of 3, one core):
@@ -87,6 +95,7 @@ class BatchedQNet:
         *,
         dueling: bool = False,
         layer_norm: bool = False,
+        recurrent: bool = False,
         input_scale: Sequence[float] | np.ndarray | Tensor | None = None,
         requires_grad: bool = False,
         device: str | torch.device = "cpu",
@@ -97,6 +106,8 @@ class BatchedQNet:
         self.K, self.obs_dim, self.n_actions = K, obs_dim, n_actions
         self.hidden = tuple(int(h) for h in hidden)
         self.dueling, self.layer_norm = bool(dueling), bool(layer_norm)
+        self.recurrent = bool(recurrent)
+        self._gru = len(self.hidden) - 1 if self.recurrent else -1  # index of the GRU layer
         self.seeds = seeds
         self.device = torch.device(device)
         sizes = [obs_dim, *self.hidden]
@@ -107,6 +118,10 @@ class BatchedQNet:
         # parameter shapes in row order: (name, shape without K)
         self._shapes: list[tuple[str, tuple[int, ...]]] = []
         for j, (i, o) in enumerate(self.layer_sizes):
+            if j == self._gru:  # input and hidden weights of the three gates (r, z, n)
+                self._shapes += [("wi", (i, 3 * o)), ("bi", (1, 3 * o))]
+                self._shapes += [("wh", (o, 3 * o)), ("bh", (1, 3 * o))]
+                continue
             self._shapes += [(f"w{j}", (i, o)), (f"b{j}", (1, o))]
             if self.layer_norm and j < len(self.hidden):
                 self._shapes += [(f"g{j}", (1, o)), (f"c{j}", (1, o))]
@@ -128,11 +143,20 @@ class BatchedQNet:
 
     # ------------------------------------------------------------------ layout
     def _init_row(self, seed: int) -> Tensor:
-        """One network's parameters: linears as ``nn.Linear.reset_parameters`` draws them."""
+        """One network's parameters: linears as ``nn.Linear.reset_parameters`` draws them, the GRU
+        as ``nn.GRUCell``'s (every tensor uniform in +-1/sqrt(hidden))."""
         g = torch.Generator().manual_seed(seed)
         parts = []
         last = len(self.layer_sizes) - 1
         for j, (fan_in, fan_out) in enumerate(self.layer_sizes):
+            if j == self._gru:
+                bound = 1 / math.sqrt(fan_out)
+                w_ih, w_hh = torch.empty(3 * fan_out, fan_in), torch.empty(3 * fan_out, fan_out)
+                b_ih, b_hh = torch.empty(3 * fan_out), torch.empty(3 * fan_out)
+                for t in (w_ih, w_hh, b_ih, b_hh):  # GRUCell.reset_parameters' order
+                    nn.init.uniform_(t, -bound, bound, generator=g)
+                parts += [w_ih.t().reshape(-1), b_ih, w_hh.t().reshape(-1), b_hh]
+                continue
             outs = [1, fan_out - 1] if self.dueling and j == last else [fan_out]  # V, then A
             ws, bs = [], []
             for o in outs:
@@ -173,22 +197,79 @@ class BatchedQNet:
     # ----------------------------------------------------------------- compute
     def forward(self, x: Tensor) -> Tensor:
         """``x [K, M, D] -> Q [K, M, A]``: network ``k`` sees only ``x[k]``."""
+        if self.recurrent:
+            raise ValueError("a recurrent network needs its hidden state: use step() or unroll()")
+        return self.head(self.features(x))
+
+    __call__ = forward
+
+    def features(self, x: Tensor) -> Tensor:
+        """The feed-forward hidden layers: ``x [K, M, D] -> [K, M, H]`` (all of them, or those
+        before the GRU)."""
         p = self.p
         if self.input_scale is not None:
             x = x * self.input_scale
         for j in range(len(self.hidden)):
+            if j == self._gru:
+                break
             x = torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])
             if self.layer_norm:
                 x = _layer_norm(x, p[f"g{j}"], p[f"c{j}"])
             x = x.relu()
+        return x
+
+    def head(self, x: Tensor) -> Tensor:
+        """The output layer on the last hidden features (or GRU state): ``[K, M, H] -> Q``."""
+        p = self.p
         j = len(self.hidden)
+        lead = x.shape[:-1]  # [K, M] or [K, M, T]
+        x = x.reshape(lead[0], -1, x.shape[-1])
         if not self.dueling:
-            return torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])
+            return torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"]).reshape(*lead, -1)
         va = torch.baddbmm(p[f"b{j}"], x, p[f"w{j}"])  # [V(s), A(s, .)]  [K, M, 1 + A]
         v, a = va[..., :1], va[..., 1:]
-        return v + (a - a.mean(-1, keepdim=True))  # Wang et al. 2016, eq. 9
+        return (v + (a - a.mean(-1, keepdim=True))).reshape(*lead, -1)  # Wang et al. 2016, eq. 9
 
-    __call__ = forward
+    # ------------------------------------------------------------ recurrence
+    def gru_input(self, x: Tensor) -> Tensor:
+        """``x W_i + b_i`` ``[K, M, 3H]`` of observations ``x [K, M, D]`` (the gates' input part,
+        computed for a whole sequence at once)."""
+        return torch.baddbmm(self.p["bi"], self.features(x), self.p["wi"])
+
+    def gru_step(self, gi: Tensor, h: Tensor) -> Tensor:
+        """One GRU step (the module docstring's equations): ``gi [K, M, 3H]`` from ``gru_input``,
+        ``h [K, M, H]`` -> ``h'``."""
+        gh = torch.baddbmm(self.p["bh"], h, self.p["wh"])
+        i_r, i_z, i_n = gi.chunk(3, -1)
+        h_r, h_z, h_n = gh.chunk(3, -1)
+        r = torch.sigmoid(i_r + h_r)
+        z = torch.sigmoid(i_z + h_z)
+        n = torch.tanh(i_n + r * h_n)
+        return (1 - z) * n + z * h
+
+    def zero_state(self, M: int) -> Tensor:
+        """The state every episode starts from: zeros ``[K, M, H]``."""
+        return self.flat.new_zeros(self.K, M, self.hidden[-1])
+
+    def step(self, x: Tensor, h: Tensor) -> tuple[Tensor, Tensor]:
+        """One acting step: ``x [K, M, D]``, ``h [K, M, H]`` -> ``(Q [K, M, A], h')``."""
+        h = self.gru_step(self.gru_input(x), h)
+        return self.head(h), h
+
+    def unroll(self, x: Tensor, resets: Tensor, h: Tensor | None = None) -> Tensor:
+        """The GRU states after each step of sequences ``x [K, M, T, D]``: ``[K, M, T, H]``,
+        from ``h`` (zeros if None), zeroed before step t where ``resets [K, M, T]`` (an episode
+        starts there)."""
+        K, M, T, _ = x.shape
+        gi = self.gru_input(x.reshape(K, M * T, -1)).reshape(K, M, T, -1)
+        h = self.zero_state(M) if h is None else h
+        keep = (~resets).to(gi.dtype).unsqueeze(-1).unbind(2)  # T x [K, M, 1]
+        out = []
+        # unbind, not gi[:, :, t]: its backward is one stack, not T full-size zero tensors
+        for gi_t, keep_t in zip(gi.unbind(2), keep, strict=True):
+            h = self.gru_step(gi_t, h * keep_t)
+            out.append(h)
+        return torch.stack(out, 2)
 
     def loss_grad(self, loss: Tensor) -> Tensor:
         """``d loss.sum() / d params`` as one ``[K, row_size]`` buffer (each network's loss reaches
@@ -208,8 +289,10 @@ class BatchedQNet:
 
     # ------------------------------------------------------ per-network access
     def _check_plain(self) -> None:
-        if self.dueling or self.layer_norm:
-            raise ValueError("network_state is the nn.Sequential MLP form: no dueling / layer_norm")
+        if self.dueling or self.layer_norm or self.recurrent:
+            raise ValueError(
+                "network_state is the nn.Sequential MLP form: no dueling / layer_norm / recurrent"
+            )
 
     def network_state(self, k: int) -> dict[str, Tensor]:
         """Network ``k`` of a plain MLP as an ``nn.Sequential(Linear, ReLU, ..., Linear)`` state

@@ -162,6 +162,70 @@ class BatchedReplay:
         out["terminated"] = take(self.terminated, last).to(dev).float()
         return out
 
+    def sample_sequences(
+        self,
+        batch_size: int,
+        rngs: Sequence[np.random.Generator],
+        seq_len: int,
+        burn_in: int = 0,
+        n_step: int = 1,
+    ) -> dict[str, Tensor]:
+        """Windows of ``W = burn_in + seq_len + n_step - 1`` consecutive rows per run for a
+        recurrent learner (R2D2's sequence replay with burn-in; the window may cross episode
+        ends, where ``resets`` restarts the state). Starts are uniform, with replacement, over the
+        windows that lie inside the filled rows without crossing the newest one; run ``r``'s from
+        one ``rngs[r].random(batch)`` call.
+
+        ``obs [R, B, W, N, D]`` and ``resets [R, B, W]`` (an episode starts at that row: the row
+        before ended it) cover the window; the ``L = seq_len`` trained rows follow the burn-in:
+        ``actions [R, B, L, N]``, n-step ``rewards [R, B, L, n, N]`` and ``steps [R, B, L]`` as in
+        ``sample``, ``boot [R, B, L]`` the row (counted from the first trained row) whose
+        ``next_obs`` is bootstrapped from, and ``terminated`` that row's flag; ``next_obs
+        [R, B, W - burn_in, N, D]`` the stored next observations of the rows after the burn-in."""
+        W = burn_in + seq_len + n_step - 1
+        if self.size < W:
+            raise ValueError(f"replay holds {self.size} rows: fewer than a window of {W}")
+        if len(rngs) != self.R:
+            raise ValueError(f"need one Generator per run: R={self.R}, got {len(rngs)}")
+        C, R, L, b = self.capacity, self.R, seq_len, burn_in
+        u = np.empty((R, batch_size))
+        for r, rng in enumerate(rngs):
+            rng.random(out=u[r])
+        n_starts = self.size - W + 1
+        start = np.minimum((u * n_starts).astype(np.int64), n_starts - 1)
+        oldest = (self.pos - self.size) % C
+        rows = (oldest + start[..., None] + np.arange(W)) % C  # [R, B, W]
+        flat_rows = (rows + np.arange(R)[:, None, None] * C).ravel()
+
+        def take(arr: np.ndarray) -> np.ndarray:  # [R, C, ...] -> [R, B, W, ...]
+            flat = arr.reshape(R * C, *arr.shape[2:])
+            return np.take(flat, flat_rows, axis=0).reshape(R, batch_size, W, *arr.shape[2:])
+
+        ended = take(self.ended)
+        resets = np.zeros_like(ended)
+        resets[:, :, 1:] = ended[:, :, :-1]
+        rewards_w = take(self.rewards)
+        rewards = np.zeros((R, batch_size, L, n_step, self.N), np.float32)
+        live = np.ones((R, batch_size, L), bool)  # step j is part of row i's return
+        steps = np.zeros((R, batch_size, L), np.int64)
+        for j in range(n_step):
+            rewards[:, :, :, j] = rewards_w[:, :, b + j : b + j + L] * live[..., None]
+            steps += live
+            live &= ~ended[:, :, b + j : b + j + L]
+        boot = np.arange(L) + steps - 1  # [R, B, L], counted from row b
+        terminated = np.take_along_axis(take(self.terminated)[:, :, b:], boot, axis=2)
+        dev = self.device
+        return {
+            "obs": torch.from_numpy(take(self.obs)).to(dev).float(),
+            "next_obs": torch.from_numpy(take(self.next_obs)[:, :, b:]).to(dev).float(),
+            "resets": torch.from_numpy(resets).to(dev),
+            "actions": torch.from_numpy(take(self.actions)[:, :, b : b + L]).to(dev).long(),
+            "rewards": torch.from_numpy(rewards).to(dev),
+            "steps": torch.from_numpy(steps).to(dev),
+            "boot": torch.from_numpy(boot).to(dev),
+            "terminated": torch.from_numpy(terminated).to(dev).float(),
+        }
+
     # ------------------------------------------------------------- checkpoints
     def state_dict(self, runs: Sequence[int] | None = None) -> dict[str, Any]:
         """Filled rows as numpy arrays plus the ring position. With ``runs=None`` the arrays are

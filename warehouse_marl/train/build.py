@@ -85,6 +85,7 @@ def make_learner(
         agent_id=bool(shared(cfgs, "algo.agent_id")),
         dueling=bool(shared(cfgs, "algo.dueling")),
         layer_norm=bool(shared(cfgs, "algo.layer_norm")),
+        recurrent=bool(shared(cfgs, "algo.recurrent")),
         adam_eps=float(shared(cfgs, "algo.adam_eps")),
         input_scale=obs_scale(env) if shared(cfgs, "algo.normalize_obs") else None,
         device=device,

@@ -52,6 +52,9 @@ class _EpsilonGreedy:
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.learner.act(obs, self.epsilon, self.rngs)
 
+    def end_episodes(self, done: np.ndarray) -> None:
+        self.learner.end_episodes(done)
+
 
 def episode_streams(seed: int, episodes: int) -> tuple[list[int], list[np.random.Generator]]:
     """Episode i's simulator seed and exploration stream, both spawned from (seed, i)."""

@@ -3,7 +3,8 @@ models, so evaluating never moves training's simulator, RNG streams or reward-mo
 
 Usable outside training: give any policy with `act(obs [R, N, D]) -> actions [R, N]` (a learner
 acts greedily when called without epsilon), a simulator of R envs, the R runs' reward models and a
-seed per env.
+seed per env. A policy with memory (a recurrent learner) also has `end_episodes(done [R])`, called
+when episodes end.
 """
 
 from __future__ import annotations
@@ -61,5 +62,7 @@ def evaluate(
         deliv += info["deliveries"] * live
         if info["done"].any():
             models.reset(info["done"], count_episode=False)
+            if hasattr(policy, "end_episodes"):
+                policy.end_episodes(info["done"])
             finished += info["done"]
     return EvalResult(task / episodes, shaped / episodes, deliv / episodes, episodes)

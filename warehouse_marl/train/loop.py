@@ -12,6 +12,7 @@ Per step (CleanRL's dqn.py, vectorised over runs), in `rl_loop`:
     r_t   = reward_model(events)                           shaped reward (and the task reward)
     D    <- (o_t, a_t, r_t, o_t+1, terminated_t, ended_t)  truncation still bootstraps
     every train_freq steps: minimise eq. 5 with target eq. 7 (DQN) or eq. 8 (Double DQN)
+                            (DRQN: on replayed sequences, the GRU state reset at episode ends)
     every target_update steps: theta^- <- theta
 
 Beside it: build.py (config -> simulator, learner, replay, reward models, seeds), bookkeeping.py
@@ -106,6 +107,7 @@ class Schedule(NamedTuple):
     target_update: int
     batch_size: int
     n_step: int
+    sequences: tuple[int, int] | None  # DRQN's replayed (seq_len, burn_in); None: transitions
     eval_every: int
     eval_episodes: int
     checkpoint_every: int
@@ -127,6 +129,9 @@ class Schedule(NamedTuple):
             target_update=int(shared(cfgs, "algo.target_update")),
             batch_size=int(shared(cfgs, "algo.batch_size")),
             n_step=int(shared(cfgs, "algo.n_step")),
+            sequences=(int(shared(cfgs, "algo.seq_len")), int(shared(cfgs, "algo.burn_in")))
+            if shared(cfgs, "algo.recurrent")
+            else None,
             eval_every=int(shared(cfgs, "train.eval_every")),
             eval_episodes=int(shared(cfgs, "train.eval_episodes")),
             checkpoint_every=int(shared(cfgs, "train.checkpoint_every")),
@@ -220,7 +225,13 @@ def rl_loop(
 
         if step > sched.learning_starts and step % sched.train_freq == 0:
             # eq. 5 on the eq. 7 (DQN) / eq. 8 (Double DQN) target: BatchedDQN.update -> td_target
-            batch = replay.sample(sched.batch_size, pack.replay_rngs, sched.n_step)
+            if sched.sequences is None:
+                batch = replay.sample(sched.batch_size, pack.replay_rngs, sched.n_step)
+            else:  # DRQN: batch_size windows of burn_in + seq_len (+ n - 1) rows
+                seq_len, burn_in = sched.sequences
+                batch = replay.sample_sequences(
+                    sched.batch_size, pack.replay_rngs, seq_len, burn_in, sched.n_step
+                )
             # n-step: eq. 7 / 8 on the n-step return; lr times the pack's annealing factor
             stats = learner.update(batch, sched.lr_scale(step))
             counters.add_update(stats)
@@ -229,6 +240,7 @@ def rl_loop(
 
         if info["done"].any():
             rewards.reset(info["done"])  # eq. 14's m advances for the runs whose episode ended
+            learner.end_episodes(info["done"])  # DRQN: their robots' GRU states back to zero
             _end_episodes(runs, counters, info["done"], step, eps, report)
         if step % sched.eval_every == 0 or step == T:
             _evaluate(pack, runs, sched, step)
@@ -259,7 +271,8 @@ def _evaluate(pack: Pack, runs: list[RunLog], sched: Schedule, step: int) -> Non
     if sched.eval_episodes <= 0:
         return
     seeds = [eval_point_seed(s.eval, step) for s in pack.seeds]
-    res = evaluate(pack.learner, pack.eval_sim, pack.rewards, sched.eval_episodes, seeds)
+    with pack.learner.fresh_state():  # DRQN: evaluation acts from its own GRU states
+        res = evaluate(pack.learner, pack.eval_sim, pack.rewards, sched.eval_episodes, seeds)
     for run in runs:
         r = run.r
         rows = eval_rows(step, res.task[r], res.shaped[r], res.deliveries[r], res.episodes)

@@ -32,6 +32,9 @@ PACK_KEYS: tuple[str, ...] = (
     "algo.normalize_obs",
     "algo.adam_eps",  # one stacked optimiser
     "algo.n_step",  # one replay sample call
+    "algo.recurrent",  # ... of transitions or of sequences
+    "algo.seq_len",
+    "algo.burn_in",
     "algo.tau",  # target sync is one call for the whole pack
     "algo.batch_size",  # one replay array, sampled in one call
     "algo.buffer_size",
