@@ -132,6 +132,11 @@ VARIANTS: dict[str, list[str]] = {
     "r8_drqn16": [*V2, *DRQN, "algo.seq_len=16", "algo.burn_in=8", "algo.batch_size=8"],
     "r8_drqn8": [*V2, *DRQN, "algo.seq_len=8", "algo.burn_in=4", "algo.batch_size=16"],
     "r8_ff_b128f16": [*V2, "algo.batch_size=128", "algo.train_freq=16"],
+    # round 9: the other candidate options, each added to v2 (seeds 100-102, 1M)
+    "v2_ln": [*V2, "algo.layer_norm=true"],
+    "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
+    "v2_h128": [*V2, "algo.hidden=[128,128]"],
+    "v2_ls1k": [*V2, "algo.learning_starts=1000"],
     "base": [],
     "plus": PLUS,
     "plus_lr1e3": [*PLUS, "algo.lr=0.001"],
