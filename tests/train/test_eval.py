@@ -14,6 +14,7 @@ import pytest
 from warehouse_marl.analysis.inference import estimate
 from warehouse_marl.train.build import eval_point_seed, run_seeds
 from warehouse_marl.train.eval_cli import EPISODE_COLUMNS, METRICS, episode_streams, score
+from warehouse_marl.train.evaluate import evaluate
 from warehouse_marl.train.loop import RunSpec, train_pack
 from warehouse_marl.train.policy import load_policy
 
@@ -90,6 +91,33 @@ def test_eval_reproduces_trainings_final_evaluation(trained):
         assert f"{got.deliveries[0, i]:.6g}" == r["deliveries"]
     # and the shaped return does depend on the stored reward state (eq. 14's lambda^m)
     assert policy.reward["m"] > 0
+
+
+def test_eval_reproduces_a_recurrent_runs_final_evaluation(tmp_path, monkeypatch):
+    """A DRQN run: training evaluates from zero GRU states (not from its training episodes'
+    states), and `wmarl eval`'s scorer, also from zero states, plays the trainer's last evaluation
+    episode to the same numbers."""
+    from warehouse_marl.train import loop
+
+    from .conftest import make_cfg
+
+    states = []
+
+    def spy(learner, *args):
+        states.append(learner.h)  # None: every robot's state is zero
+        return evaluate(learner, *args)
+
+    monkeypatch.setattr(loop, "evaluate", spy)
+    rec = ["algo.recurrent=true", "algo.seq_len=4", "algo.burn_in=2", "algo.share_params=true"]
+    spec = _spec(make_cfg(tmp_path, "algo=ddqn", "seed=4", "train.total_steps=1650", *rec))
+    train_pack([spec])  # evaluations at 600, 1200 (episode ends) and 1650 (mid-episode)
+    assert len(states) == 3 and all(h is None for h in states)
+    policy = load_policy(spec.run_dir)
+    seed = eval_point_seed(run_seeds(policy.cfg.seed).eval, policy.step)
+    got = score(policy, [seed])
+    rows = [r for r in csv.DictReader(open(spec.run_dir / "eval.csv")) if int(r["step"]) == 1650]
+    assert [r["task_return"] for r in rows] == [f"{x:.6g}" for x in got.task_return[0]]
+    assert [r["shaped_return"] for r in rows] == [f"{x:.6g}" for x in got.shaped_return[0]]
 
 
 def test_an_episodes_score_depends_on_its_seed_alone(trained):

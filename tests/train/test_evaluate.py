@@ -60,3 +60,27 @@ def test_evaluation_is_a_function_of_its_seeds():
     c = evaluate(BFSPlanner(sim, seed=0), sim, groups, episodes=2, seeds=[3, 4])
     assert all(np.array_equal(x, y) for x, y in zip(a[:3], b[:3], strict=True))
     assert not np.array_equal(a.deliveries, c.deliveries)
+
+
+class _Memory:
+    """A policy with memory: NOOP always, recording when it is told that episodes ended."""
+
+    def __init__(self, R: int, N: int):
+        self.R, self.N, self.steps_in_episode, self.ended = R, N, np.zeros(R, int), []
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        self.steps_in_episode += 1
+        return np.zeros((self.R, self.N), np.int64)
+
+    def end_episodes(self, done: np.ndarray) -> None:
+        self.ended.append((done.copy(), self.steps_in_episode.copy()))
+        self.steps_in_episode[done] = 0
+
+
+def test_a_policy_with_memory_is_told_when_each_episode_ends():
+    sim = VecWarehouse("paper-compact", 2, n_envs=2, max_steps=30)
+    policy = _Memory(2, 2)
+    evaluate(policy, sim, _groups(2, 2, 0), episodes=3, seeds=[1, 2])
+    assert len(policy.ended) == 3
+    for done, steps in policy.ended:  # after every 30 steps, for both envs
+        assert done.all() and (steps == 30).all()
