@@ -18,8 +18,13 @@ from pathlib import Path
 
 import pandas as pd
 
+# The reward every run of rounds 1-9 trained with: the config's default, the dual reward. No
+# variant named a reward, and docs/learning.md said "sparse" until round 10 noticed; the lists below
+# now spell it out, so every variant still names the runs it made. Round 10 runs the sparse reward.
+TRAINED_ON = ["reward=dual"]
 # the options on top of the paper's learner (round 1: the expensive first guess)
 PLUS = [
+    *TRAINED_ON,
     "algo.double=true",
     "algo.n_step=3",
     "algo.dueling=true",
@@ -36,6 +41,7 @@ PLUS = [
 ]
 # round 2: the paper's network size and batch, cheap options only
 FAST = [
+    *TRAINED_ON,
     "algo.double=true",
     "algo.n_step=3",
     "algo.dueling=true",
@@ -54,8 +60,8 @@ FAST = [
 # still names the runs it made. (r6e/r6_anneal ran after the switch, so it trained v2 itself: its
 # CSVs are byte-identical to r6b/r6_eps01_anneal's, trained in another pack.)
 V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0"]  # v2's two changes undone
-PRESET = ["algo=ddqn_plus", *V1]
-V2 = ["algo=ddqn_plus"]  # the preset as shipped since round 6
+PRESET = ["algo=ddqn_plus", *TRAINED_ON, *V1]
+V2 = ["algo=ddqn_plus", *TRAINED_ON]  # the preset as shipped since round 6
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
@@ -71,7 +77,7 @@ DUAL_MIDDLE = [
 
 VARIANTS: dict[str, list[str]] = {
     "preset_ddqn": PRESET,
-    "preset_dqn": ["algo=dqn_plus", *V1],
+    "preset_dqn": ["algo=dqn_plus", *TRAINED_ON, *V1],
     "preset_v2": V2,
     "abl_no_nstep": [*PRESET, "algo.n_step=1"],
     "abl_no_dueling": [*PRESET, "algo.dueling=false"],
@@ -132,12 +138,15 @@ VARIANTS: dict[str, list[str]] = {
     "r8_drqn16": [*V2, *DRQN, "algo.seq_len=16", "algo.burn_in=8", "algo.batch_size=8"],
     "r8_drqn8": [*V2, *DRQN, "algo.seq_len=8", "algo.burn_in=4", "algo.batch_size=16"],
     "r8_ff_b128f16": [*V2, "algo.batch_size=128", "algo.train_freq=16"],
+    # round 10: v2 with the sparse reward, the targets' setting (rounds 1-9 trained the dual one)
+    "r10_v2_sparse": [*V2, "reward=sparse"],
+    "r10_v2dqn_sparse": ["algo=dqn_plus", "reward=sparse"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
     "v2_h128": [*V2, "algo.hidden=[128,128]"],
     "v2_ls1k": [*V2, "algo.learning_starts=1000"],
-    "base": [],
+    "base": TRAINED_ON,
     "plus": PLUS,
     "plus_lr1e3": [*PLUS, "algo.lr=0.001"],
     "plus_sr3": [*PLUS, "env.sensor_range=3"],
