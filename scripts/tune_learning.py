@@ -141,6 +141,9 @@ VARIANTS: dict[str, list[str]] = {
     # round 10: v2 with the sparse reward, the targets' setting (rounds 1-9 trained the dual one)
     "r10_v2_sparse": [*V2, "reward=sparse"],
     "r10_v2dqn_sparse": ["algo=dqn_plus", "reward=sparse"],
+    # round 11: is the sparse reward's failure to get going (round 10) an exploration limit?
+    "r11_sparse_f05": [*V2, "reward=sparse", "algo.eps_fraction=0.5"],
+    "r11_sparse_eps05": [*V2, "reward=sparse", "algo.eps_end=0.05"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
