@@ -138,6 +138,8 @@ VARIANTS: dict[str, list[str]] = {
     "r8_drqn16": [*V2, *DRQN, "algo.seq_len=16", "algo.burn_in=8", "algo.batch_size=8"],
     "r8_drqn8": [*V2, *DRQN, "algo.seq_len=8", "algo.burn_in=4", "algo.batch_size=16"],
     "r8_ff_b128f16": [*V2, "algo.batch_size=128", "algo.train_freq=16"],
+    "r8_drqn16_sparse": [*V2, *DRQN, "algo.seq_len=16", "algo.burn_in=8", "algo.batch_size=8"]
+    + ["reward=sparse"],
     # round 10: v2 with the sparse reward, the targets' setting (rounds 1-9 trained the dual one)
     "r10_v2_sparse": [*V2, "reward=sparse"],
     "r10_v2dqn_sparse": ["algo=dqn_plus", "reward=sparse"],
