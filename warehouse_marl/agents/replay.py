@@ -107,12 +107,17 @@ class BatchedReplay:
         ``Generator.integers``, with a relative bias below ``size / 2**53``)."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
+        return self._uniform(batch_size, rngs, self.size)
+
+    def _uniform(self, batch_size: int, rngs: Sequence[np.random.Generator], n: int) -> np.ndarray:
+        """``[R, batch]`` integers uniform in ``[0, n)``, run ``r``'s from one
+        ``rngs[r].random(batch)`` call (``floor(u * n)``)."""
         if len(rngs) != self.R:
             raise ValueError(f"need one Generator per run: R={self.R}, got {len(rngs)}")
         u = np.empty((self.R, batch_size))
         for r, rng in enumerate(rngs):
             rng.random(out=u[r])
-        return np.minimum((u * self.size).astype(np.int64), self.size - 1)
+        return np.minimum((u * n).astype(np.int64), n - 1)
 
     def sample(
         self, batch_size: int, rngs: Sequence[np.random.Generator], n_step: int = 1
@@ -185,14 +190,8 @@ class BatchedReplay:
         W = burn_in + seq_len + n_step - 1
         if self.size < W:
             raise ValueError(f"replay holds {self.size} rows: fewer than a window of {W}")
-        if len(rngs) != self.R:
-            raise ValueError(f"need one Generator per run: R={self.R}, got {len(rngs)}")
         C, R, L, b = self.capacity, self.R, seq_len, burn_in
-        u = np.empty((R, batch_size))
-        for r, rng in enumerate(rngs):
-            rng.random(out=u[r])
-        n_starts = self.size - W + 1
-        start = np.minimum((u * n_starts).astype(np.int64), n_starts - 1)
+        start = self._uniform(batch_size, rngs, self.size - W + 1)  # window starts
         oldest = (self.pos - self.size) % C
         rows = (oldest + start[..., None] + np.arange(W)) % C  # [R, B, W]
         flat_rows = (rows + np.arange(R)[:, None, None] * C).ravel()
