@@ -146,6 +146,11 @@ VARIANTS: dict[str, list[str]] = {
     # round 11: is the sparse reward's failure to get going (round 10) an exploration limit?
     "r11_sparse_f05": [*V2, "reward=sparse", "algo.eps_fraction=0.5"],
     "r11_sparse_eps05": [*V2, "reward=sparse", "algo.eps_end=0.05"],
+    # round 13: tuning on the sparse reward, 6 seeds (100-105): longer returns (n = 5) for the
+    # sparse delivery, alone and with the floor 0.05 of round 11, and a floor between the two
+    "r13_n5": [*V2, "reward=sparse", "algo.n_step=5"],
+    "r13_n5_eps05": [*V2, "reward=sparse", "algo.n_step=5", "algo.eps_end=0.05"],
+    "r13_eps02": [*V2, "reward=sparse", "algo.eps_end=0.02"],
     # round 9: the other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
