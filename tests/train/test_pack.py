@@ -33,6 +33,7 @@ OPTIONS = [
     "algo.adam_eps=1e-5",
     "algo.loss=huber",
     "algo.lr_anneal=0.9",
+    "algo.temperature=0.05",  # Boltzmann exploration: draws from the acting streams
 ]
 # DRQN on top: GRU states, sequence replay with burn-in (and the n-step returns inside windows)
 RECURRENT = [*OPTIONS, "algo.recurrent=true", "algo.seq_len=4", "algo.burn_in=2"]
@@ -49,7 +50,7 @@ def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_fact
         "seed=7",
         "name=alone",
         *options,
-        *(["algo.action_gap=0.5"] if options else []),
+        *(["algo.action_gap=0.5", "algo.temperature=0.2"] if options else []),
     )
     train_pack([_spec(target)])
     alone = _files(_spec(target).run_dir)
@@ -62,7 +63,7 @@ def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_fact
             "seed=7",
             "name=pack",
             *options,
-            *(["algo.action_gap=0.5"] if options else []),
+            *(["algo.action_gap=0.5", "algo.temperature=0.2"] if options else []),
         ),
         cfg_factory(
             "algo=dqn",

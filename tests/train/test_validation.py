@@ -38,6 +38,7 @@ BAD = [
     (["algo.n_step=0"], "algo.n_step"),
     (["algo.action_gap=1.5"], "algo.action_gap"),
     (["algo.action_gap=-0.1"], "algo.action_gap"),
+    (["algo.temperature=-0.1"], "algo.temperature"),
     (["algo.lr_anneal=1.5"], "algo.lr_anneal"),
     (["algo.lr_anneal=-0.5"], "algo.lr_anneal"),
     (["algo.adam_eps=0"], "algo.adam_eps"),

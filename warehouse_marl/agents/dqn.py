@@ -438,15 +438,17 @@ class BatchedDQN:
         obs: ArrayLike | Tensor,
         eps: ArrayLike | float | None = None,
         rngs: Sequence[np.random.Generator] | None = None,
+        temperature: ArrayLike | float = 0.0,
     ) -> np.ndarray:
         """Actions int64 ``[R, N]``: greedy when ``eps is None`` (no RNG used), else epsilon-greedy
-        per agent with run ``r``'s draws from ``rngs[r]`` (see ``select_actions``)."""
+        per agent with run ``r``'s draws from ``rngs[r]``, Boltzmann in place of the argmax where
+        a run's ``temperature`` > 0 (see ``select_actions``)."""
         q = self.q_values(obs).cpu().numpy()
         if eps is None:
             return q.argmax(-1)
         if rngs is None:
             raise ValueError("epsilon-greedy needs one Generator per run")
-        return select_actions(q, eps, rngs)
+        return select_actions(q, eps, rngs, temperature)
 
     # ------------------------------------------------------------- learning
     def update(self, batch: dict[str, Tensor], lr_scale: float = 1.0) -> UpdateStats:

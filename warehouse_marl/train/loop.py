@@ -114,6 +114,7 @@ class Schedule(NamedTuple):
     eps_start: list[float]
     eps_end: list[float]
     eps_duration: list[int]
+    temperature: list[float]  # Boltzmann in place of the argmax where > 0 (agents.select_actions)
     lr_anneal: float
 
     @classmethod
@@ -138,6 +139,7 @@ class Schedule(NamedTuple):
             eps_start=per_run(cfgs, "algo.eps_start", float),
             eps_end=per_run(cfgs, "algo.eps_end", float),
             eps_duration=durations,
+            temperature=per_run(cfgs, "algo.temperature", float),
             lr_anneal=float(shared(cfgs, "algo.lr_anneal")),
         )
 
@@ -213,7 +215,8 @@ def rl_loop(
     since = time.perf_counter()  # wall time is counted from checkpoint to checkpoint
     for t in range(start, T):
         eps = sched.epsilon(t)
-        actions = learner.act(obs, eps, pack.act_rngs)  # epsilon-greedy, per run and robot
+        # epsilon-greedy per run and robot (Boltzmann instead of the argmax where temperature > 0)
+        actions = learner.act(obs, eps, pack.act_rngs, sched.temperature)
         next_obs, sim_r, terminated, truncated, info = sim.step(actions)
         shaped, task, compl = rewards(info["events"], sim_r)  # the runs' reward models
         # store the true last observation of an ended episode, not the auto-reset one; only
