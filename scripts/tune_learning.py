@@ -151,6 +151,12 @@ VARIANTS: dict[str, list[str]] = {
     "r13_n5": [*V2, "reward=sparse", "algo.n_step=5"],
     "r13_n5_eps05": [*V2, "reward=sparse", "algo.n_step=5", "algo.eps_end=0.05"],
     "r13_eps02": [*V2, "reward=sparse", "algo.eps_end=0.02"],
+    # round 14: Boltzmann exploration (algo.temperature) on v2, sparse reward, seeds 100-105: the
+    # failing sparse seeds carry a delivered shelf for ~95% of the greedy episode with Q gaps of
+    # ~0.005 (they never learn to put it down); softmax(Q / T) explores such near ties only
+    "r14_t003": [*V2, "reward=sparse", "algo.temperature=0.003"],
+    "r14_t01": [*V2, "reward=sparse", "algo.temperature=0.01"],
+    "r14_t03": [*V2, "reward=sparse", "algo.temperature=0.03"],
     # round 9: the other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
@@ -240,6 +246,8 @@ def table(args: argparse.Namespace) -> None:
             variants.setdefault(d.name.rsplit("-s", 1)[0], []).append(d)
     at = args.at
     head = [f"train {a // 1000}k" for a in at] + [f"greedy {a // 1000}k" for a in at]
+    if args.per_seed:
+        head += [f"greedy {at[-1] // 1000}k per seed", ">= 15"]
     print("| variant | seeds | " + " | ".join(head) + " |")
     print("|---|---|" + "---:|" * len(head))
     for v, dirs in variants.items():
@@ -260,6 +268,10 @@ def table(args: argparse.Namespace) -> None:
 
         seeds = ",".join(d.name.rsplit("-s", 1)[1] for d in dirs)
         cells = [cell(x) for x in train] + [cell(x) for x in greedy]
+        if args.per_seed:  # greedy at the last point, per seed, and how many reach 15
+            last = greedy[-1] if len(greedy[-1]) == len(dirs) else []
+            n15 = f"{sum(g >= 15 for g in last)}/{len(dirs)}" if last else "-"
+            cells += [" ".join(f"{g:.1f}" for g in last) or "-", n15]
         print(f"| {v} | {seeds} | " + " | ".join(cells) + " |")
 
 
@@ -276,6 +288,7 @@ def main() -> None:
     p.add_argument("--block", type=int, default=100_000)
     p.add_argument("--table", action="store_true", help="markdown table at the --at steps")
     p.add_argument("--at", nargs="+", type=int, default=[250_000, 500_000, 1_000_000])
+    p.add_argument("--per-seed", action="store_true", help="--table: greedy per seed at the end")
     args = p.parse_args()
     if args.table:
         table(args)
