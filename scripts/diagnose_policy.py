@@ -4,8 +4,10 @@
 
 Prints per robot: the action histogram, the share of steps on which nothing about the robot changed
 (a fixed point: NOOP, a TOGGLE with no effect, FORWARD into a wall or a blocked cell), the longest
-run of such steps, how often it carried a shelf, its deliveries, and the Q-value gap between the
-best and the second-best action (small gaps: the greedy choice is a near tie).
+run of such steps, how often it carried a shelf and how often a shelf that is not requested (one
+it has delivered, or picked by mistake: only putting it down on a free slot leads to another
+delivery), its deliveries, and the Q-value gap between the best and the second-best action (small
+gaps: the greedy choice is a near tie).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ def main() -> None:
     run_still = np.zeros(N, np.int64)
     longest = np.zeros(N, np.int64)
     carrying = np.zeros(N, np.int64)
+    unrequested = np.zeros(N, np.int64)
     deliv = np.zeros(N, np.int64)
     gaps: list[np.ndarray] = []
     steps = done_eps = 0
@@ -67,6 +70,11 @@ def main() -> None:
         # from the same Q (a recurrent learner's q_values moves its state on: call it once)
         act = select_actions(q[None], args.epsilon, rng) if args.epsilon > 0 else q.argmax(-1)[None]
         before = obs.copy()
+        world = env.state_dict(0)
+        unrequested += [
+            a["carrying"] is not None and a["carrying"] not in world["requests"]
+            for a in world["agents"]
+        ]
         obs, _, _, _, info = env.step(act)
         if info["done"].any():
             learner.end_episodes(info["done"])
@@ -88,7 +96,8 @@ def main() -> None:
         print(f"  robot {n}: {hist}")
         print(
             f"    own state unchanged on {still[n] / steps:.0%} of steps (longest run "
-            f"{longest[n]}), carrying {carrying[n] / steps:.0%}, deliveries/episode "
+            f"{longest[n]}), carrying {carrying[n] / steps:.0%} (a shelf not requested "
+            f"{unrequested[n] / steps:.0%}), deliveries/episode "
             f"{deliv[n] / args.episodes:.2f}, Q gap best-second median {np.median(g[:, n]):.4f}"
             f" (10% {np.quantile(g[:, n], 0.1):.4f})"
         )
