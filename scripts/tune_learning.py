@@ -157,6 +157,10 @@ VARIANTS: dict[str, list[str]] = {
     "r14_t003": [*V2, "reward=sparse", "algo.temperature=0.003"],
     "r14_t01": [*V2, "reward=sparse", "algo.temperature=0.01"],
     "r14_t03": [*V2, "reward=sparse", "algo.temperature=0.03"],
+    # round 15: the longer decay of round 11 (eps_fraction 0.5, the best sparse greedy on 6 seeds)
+    # combined with the higher floor, or with Boltzmann exploration
+    "r15_f05_eps05": [*V2, "reward=sparse", "algo.eps_fraction=0.5", "algo.eps_end=0.05"],
+    "r15_f05_t01": [*V2, "reward=sparse", "algo.eps_fraction=0.5", "algo.temperature=0.01"],
     # round 9: the other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
