@@ -157,6 +157,11 @@ VARIANTS: dict[str, list[str]] = {
     "r14_t003": [*V2, "reward=sparse", "algo.temperature=0.003"],
     "r14_t01": [*V2, "reward=sparse", "algo.temperature=0.01"],
     "r14_t03": [*V2, "reward=sparse", "algo.temperature=0.03"],
+    # round 16: Boltzmann annealed to the argmax at the end (algo.temperature_anneal=1): round 14's
+    # constant temperatures raised the training deliveries far more than the greedy ones
+    "r16_t01_a1": [*V2, "reward=sparse", "algo.temperature=0.01", "algo.temperature_anneal=1"],
+    "r16_t03_a1": [*V2, "reward=sparse", "algo.temperature=0.03", "algo.temperature_anneal=1"],
+    "r16_t1_a1": [*V2, "reward=sparse", "algo.temperature=0.1", "algo.temperature_anneal=1"],
     # round 15: the longer decay of round 11 (eps_fraction 0.5, the best sparse greedy on 6 seeds)
     # combined with the higher floor, or with Boltzmann exploration
     "r15_f05_eps05": [*V2, "reward=sparse", "algo.eps_fraction=0.5", "algo.eps_end=0.05"],

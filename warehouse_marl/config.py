@@ -52,6 +52,7 @@ class AlgoConfig:
     eps_end: float = 0.05  # CleanRL end_e (EPyMARL epsilon_finish 0.05)
     eps_fraction: float = 0.5  # CleanRL exploration_fraction: linear decay over the first half
     temperature: float = 0.0  # > 0: exploit by softmax(Q / temperature), not argmax; 0 = argmax
+    temperature_anneal: float = 0.0  # temperature times 1 - temperature_anneal t / T; 0 = constant
     loss: str = "mse"  # eq. 5 (squared TD error); "huber" as an option
     max_grad_norm: float = 10.0  # EPyMARL grad_norm_clip 10, per network
     share_params: bool = False  # IQL: one network per robot; true: one per run, shared by robots
@@ -206,6 +207,7 @@ def _check_algo(cfg: Any) -> None:
     _in_range(cfg, "algo.eps_end", 0, float(cfg.algo.eps_start))
     _in_range(cfg, "algo.eps_fraction", 0, 1)
     _in_range(cfg, "algo.temperature", 0, math.inf, hi_open=True)
+    _in_range(cfg, "algo.temperature_anneal", 0, 1)
     _in_range(cfg, "algo.tau", 0, 1, lo_open=True)
     _in_range(cfg, "algo.max_grad_norm", 0, math.inf, lo_open=True, hi_open=True)
     for key in ("batch_size", "buffer_size", "train_freq", "target_update"):

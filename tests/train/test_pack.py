@@ -34,6 +34,7 @@ OPTIONS = [
     "algo.loss=huber",
     "algo.lr_anneal=0.9",
     "algo.temperature=0.05",  # Boltzmann exploration: draws from the acting streams
+    "algo.temperature_anneal=0.5",
 ]
 # DRQN on top: GRU states, sequence replay with burn-in (and the n-step returns inside windows)
 RECURRENT = [*OPTIONS, "algo.recurrent=true", "algo.seq_len=4", "algo.burn_in=2"]

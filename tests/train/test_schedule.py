@@ -1,4 +1,4 @@
-"""The pack's schedule: per-run epsilon, the pack-wide learning-rate annealing factor."""
+"""The pack's schedule: per-run epsilon and temperature, the pack-wide learning-rate factor."""
 
 import pytest
 
@@ -33,3 +33,17 @@ def test_epsilon_is_per_run(cfg_factory) -> None:
     assert sched.epsilon(1000).tolist() == pytest.approx([0.05, 0.01])
     assert sched.epsilon(100)[1] == pytest.approx(0.01)
     assert sched.epsilon(100)[0] == pytest.approx(1.0 - 0.95 * 100 / 500)
+
+
+def test_temperature_is_per_run_and_anneals_linearly(cfg_factory) -> None:
+    cfgs = [
+        cfg_factory("run=a", "algo.temperature=0.02", "train.total_steps=1000"),
+        cfg_factory(
+            "run=b", "algo.temperature=0.1", "algo.temperature_anneal=1.0", "train.total_steps=1000"
+        ),
+        cfg_factory("run=c", "train.total_steps=1000"),
+    ]
+    sched = Schedule.of(cfgs, [1000, 1000, 1000])
+    assert sched.temperatures(0).tolist() == pytest.approx([0.02, 0.1, 0.0])
+    assert sched.temperatures(250).tolist() == pytest.approx([0.02, 0.075, 0.0])
+    assert sched.temperatures(1000).tolist() == pytest.approx([0.02, 0.0, 0.0])

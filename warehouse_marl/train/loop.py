@@ -114,7 +114,8 @@ class Schedule(NamedTuple):
     eps_start: list[float]
     eps_end: list[float]
     eps_duration: list[int]
-    temperature: list[float]  # Boltzmann in place of the argmax where > 0 (agents.select_actions)
+    temperature: np.ndarray  # Boltzmann in place of the argmax where > 0 (agents.select_actions)
+    temperature_anneal: np.ndarray  # ... times 1 - temperature_anneal * t / T, per run
     lr_anneal: float
 
     @classmethod
@@ -139,13 +140,18 @@ class Schedule(NamedTuple):
             eps_start=per_run(cfgs, "algo.eps_start", float),
             eps_end=per_run(cfgs, "algo.eps_end", float),
             eps_duration=durations,
-            temperature=per_run(cfgs, "algo.temperature", float),
+            temperature=np.array(per_run(cfgs, "algo.temperature", float)),
+            temperature_anneal=np.array(per_run(cfgs, "algo.temperature_anneal", float)),
             lr_anneal=float(shared(cfgs, "algo.lr_anneal")),
         )
 
     def epsilon(self, t: int) -> np.ndarray:
         """Each run's exploration rate at step t (CleanRL's linear schedule), one array op."""
         return linear_epsilon(t, self.eps_start, self.eps_end, self.eps_duration)
+
+    def temperatures(self, t: int) -> np.ndarray:
+        """Each run's Boltzmann temperature at step t: temperature (1 - temperature_anneal t/T)."""
+        return self.temperature * (1.0 - self.temperature_anneal * t / self.total_steps)
 
     def lr_scale(self, step: int) -> float:
         """The factor on every run's lr at `step`: 1 - lr_anneal * step / T (1.0 when off)."""
@@ -216,7 +222,7 @@ def rl_loop(
     for t in range(start, T):
         eps = sched.epsilon(t)
         # epsilon-greedy per run and robot (Boltzmann instead of the argmax where temperature > 0)
-        actions = learner.act(obs, eps, pack.act_rngs, sched.temperature)
+        actions = learner.act(obs, eps, pack.act_rngs, sched.temperatures(t))
         next_obs, sim_r, terminated, truncated, info = sim.step(actions)
         shaped, task, compl = rewards(info["events"], sim_r)  # the runs' reward models
         # store the true last observation of an ended episode, not the auto-reset one; only
