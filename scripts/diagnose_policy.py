@@ -46,6 +46,7 @@ def main() -> None:
     p.add_argument("run_dir", type=Path)
     p.add_argument("--episodes", type=int, default=5)
     p.add_argument("--epsilon", type=float, default=0.0)
+    p.add_argument("--temperature", type=float, default=0.0, help="Boltzmann in place of argmax")
     p.add_argument("--seed", type=int, default=12345)
     args = p.parse_args()
     from warehouse_marl.agents import select_actions
@@ -68,7 +69,12 @@ def main() -> None:
         top2 = np.sort(q, -1)[:, -2:]
         gaps.append(top2[:, 1] - top2[:, 0])
         # from the same Q (a recurrent learner's q_values moves its state on: call it once)
-        act = select_actions(q[None], args.epsilon, rng) if args.epsilon > 0 else q.argmax(-1)[None]
+        explore = args.epsilon > 0 or args.temperature > 0
+        act = (
+            select_actions(q[None], args.epsilon, rng, args.temperature)
+            if explore
+            else q.argmax(-1)[None]
+        )
         before = obs.copy()
         world = env.state_dict(0)
         unrequested += [
@@ -90,7 +96,10 @@ def main() -> None:
             done_eps += 1
             run_still[:] = 0
     g = np.concatenate(gaps).reshape(-1, N)
-    print(f"{args.run_dir} at step {step}: {args.episodes} episodes, epsilon {args.epsilon}")
+    print(
+        f"{args.run_dir} at step {step}: {args.episodes} episodes, epsilon {args.epsilon}, "
+        f"temperature {args.temperature}"
+    )
     for n in range(N):
         hist = ", ".join(f"{a} {c / steps:.0%}" for a, c in zip(ACTIONS, counts[n], strict=True))
         print(f"  robot {n}: {hist}")

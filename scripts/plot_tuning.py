@@ -2,6 +2,8 @@
 
     python scripts/plot_tuning.py OUT.png SWEEP/VARIANT [SWEEP/VARIANT ...] [--title T]
 
+SWEEP may join several rounds with "+" (r10+r13a/r10_v2_sparse: one variant's seeds from both).
+
 Left: training deliveries per episode (both robots, 50-episode trailing mean), one line per seed,
 one colour per variant. Right: greedy evaluation deliveries per episode (eval.csv) at each
 evaluation point, mean over the variant's seeds with the seeds as dots.
@@ -22,8 +24,16 @@ ROOT = Path("results/tune")
 
 
 def runs(spec: str) -> list[Path]:
-    sweep, variant = spec.split("/")
-    return sorted(p for p in (ROOT / sweep).glob(f"{variant}-s*") if (p / "episodes.csv").exists())
+    sweeps, variant = spec.split("/")
+    return sorted(
+        (
+            p
+            for s in sweeps.split("+")
+            for p in (ROOT / s).glob(f"{variant}-s*")
+            if (p / "episodes.csv").exists()
+        ),
+        key=lambda p: p.name,
+    )
 
 
 def main() -> None:

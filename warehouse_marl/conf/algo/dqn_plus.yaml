@@ -19,3 +19,5 @@ eps_fraction: 0.2        # epsilon 1 -> eps_end over the first 200k of 1M steps
 eps_end: 0.01            # v2, r5: 0.01 beat 0.05 (greedy 11.8 vs 6.9 at 1M, seeds 100-102)
 lr_anneal: 1.0           # v2, r6: lr -> 0 linearly (CleanRL ppo's anneal_lr); greedy 14.8 at 1M
 action_gap: 0.9          # advantage learning (Bellemare et al. 2016): the diagnosed Q gaps are ~0.001
+temperature: 0.01        # v3, r14: Boltzmann exploration (softmax(Q / 0.01) in place of the argmax):
+                         # with the sparse reward every tuning seed gets going (training 13.9 vs 7.6)
