@@ -65,7 +65,7 @@ def main() -> None:
     ax.set(
         xlabel="env steps",
         ylabel="deliveries / episode (training)",
-        title="training (epsilon-greedy), 50-episode mean",
+        title="training (behaviour policy), 50-episode mean",
     )
     bx.set(
         xlabel="env steps",
