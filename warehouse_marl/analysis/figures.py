@@ -514,7 +514,7 @@ def _deliveries(summary: Summary) -> Made:
         fig,
         "fig_deliveries",
         (
-            "Deliveries per episode during training (all robots, epsilon-greedy) per case, "
+            "Deliveries per episode during training (all robots, behaviour policy) per case, "
             f"mean and min-max over seeds, on a scale that shows the learners; {note} "
             f"({summary.smoothing_text})."
         ),
@@ -559,7 +559,7 @@ def _eval_fig(summary: Summary) -> Made:
             color="0.35",
             ls=":",
             lw=1.4,
-            label="training (epsilon-greedy): mean",
+            label="training (behaviour policy): mean",
         )
         last_col = i % cols == cols - 1 or i == len(cases) - 1
         note = _planner_axis(
