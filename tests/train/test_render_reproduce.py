@@ -4,6 +4,8 @@ import json
 
 from PIL import Image
 
+from warehouse_marl.reproduce import PLUS_NAME
+
 
 def test_render_writes_a_gif_of_the_trained_policy(tmp_path, small_overrides, run_cli):
     p = run_cli("train", *small_overrides, f"results_dir={tmp_path}", "train.total_steps=300")
@@ -55,7 +57,7 @@ def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_pape
         "reproduce", "--demo", "--plus", "--results-dir", str(tmp_path), *common, timeout=600
     )
     assert p.returncode == 0, p.stderr[-3000:]
-    plus = tmp_path / "demo-plus-v2"
+    plus = tmp_path / f"demo-{PLUS_NAME}"  # the presets' version names the directory
     algos = {
         json.loads((d / "summary.json").read_text())["run"].split("-")[0]
         for d in plus.iterdir()
@@ -63,4 +65,4 @@ def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_pape
     }
     assert algos == {"dqn_plus", "ddqn_plus"}
     report = (plus / "report.md").read_text()
-    assert "demo" in report and "demo-plus-v2" in report  # both sweeps' verdicts, side by side
+    assert "demo" in report and plus.name in report  # both sweeps' verdicts, side by side
