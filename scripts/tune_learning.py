@@ -147,25 +147,24 @@ VARIANTS: dict[str, list[str]] = {
     "r11_sparse_f05": [*V2, "reward=sparse", "algo.eps_fraction=0.5"],
     "r11_sparse_eps05": [*V2, "reward=sparse", "algo.eps_end=0.05"],
     # round 13: tuning on the sparse reward, 6 seeds (100-105): longer returns (n = 5) for the
-    # sparse delivery, alone and with the floor 0.05 of round 11, and a floor between the two
+    # sparse delivery, alone and with the floor 0.05 of round 11
     "r13_n5": [*V2, "reward=sparse", "algo.n_step=5"],
     "r13_n5_eps05": [*V2, "reward=sparse", "algo.n_step=5", "algo.eps_end=0.05"],
-    "r13_eps02": [*V2, "reward=sparse", "algo.eps_end=0.02"],
     # round 14: Boltzmann exploration (algo.temperature) on v2, sparse reward, seeds 100-105: the
     # failing sparse seeds carry a delivered shelf for ~95% of the greedy episode with Q gaps of
     # ~0.005 (they never learn to put it down); softmax(Q / T) explores such near ties only
     "r14_t003": [*V2, "reward=sparse", "algo.temperature=0.003"],
     "r14_t01": [*V2, "reward=sparse", "algo.temperature=0.01"],
     "r14_t03": [*V2, "reward=sparse", "algo.temperature=0.03"],
+    # round 15: the longer decay of round 11 (eps_fraction 0.5, the best sparse greedy on 6 seeds)
+    # combined with the higher floor, or with Boltzmann exploration
+    "r15_f05_eps05": [*V2, "reward=sparse", "algo.eps_fraction=0.5", "algo.eps_end=0.05"],
+    "r15_f05_t01": [*V2, "reward=sparse", "algo.eps_fraction=0.5", "algo.temperature=0.01"],
     # round 16: Boltzmann annealed to the argmax at the end (algo.temperature_anneal=1): round 14's
     # constant temperatures raised the training deliveries far more than the greedy ones
     "r16_t01_a1": [*V2, "reward=sparse", "algo.temperature=0.01", "algo.temperature_anneal=1"],
     "r16_t03_a1": [*V2, "reward=sparse", "algo.temperature=0.03", "algo.temperature_anneal=1"],
     "r16_t1_a1": [*V2, "reward=sparse", "algo.temperature=0.1", "algo.temperature_anneal=1"],
-    # round 15: the longer decay of round 11 (eps_fraction 0.5, the best sparse greedy on 6 seeds)
-    # combined with the higher floor, or with Boltzmann exploration
-    "r15_f05_eps05": [*V2, "reward=sparse", "algo.eps_fraction=0.5", "algo.eps_end=0.05"],
-    "r15_f05_t01": [*V2, "reward=sparse", "algo.eps_fraction=0.5", "algo.temperature=0.01"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update

@@ -45,13 +45,15 @@ CASES = pytest.mark.parametrize(
 
 @CASES
 def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory, options):
+    # the target run's own per-run values, different from its pack mates'
+    own = ["algo.action_gap=0.5", "algo.temperature=0.2"] if options else []
     target = cfg_factory(
         "algo=ddqn",
         "reward=dual",
         "seed=7",
         "name=alone",
         *options,
-        *(["algo.action_gap=0.5", "algo.temperature=0.2"] if options else []),
+        *own,
     )
     train_pack([_spec(target)])
     alone = _files(_spec(target).run_dir)
@@ -64,7 +66,7 @@ def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_fact
             "seed=7",
             "name=pack",
             *options,
-            *(["algo.action_gap=0.5", "algo.temperature=0.2"] if options else []),
+            *own,
         ),
         cfg_factory(
             "algo=dqn",
