@@ -151,11 +151,15 @@ class Schedule(NamedTuple):
 
     def temperatures(self, t: int) -> np.ndarray:
         """Each run's Boltzmann temperature at step t: temperature (1 - temperature_anneal t/T)."""
-        return self.temperature * (1.0 - self.temperature_anneal * t / self.total_steps)
+        return self.temperature * self.anneal(self.temperature_anneal, t)
 
     def lr_scale(self, step: int) -> float:
         """The factor on every run's lr at `step`: 1 - lr_anneal * step / T (1.0 when off)."""
-        return 1.0 - self.lr_anneal * step / self.total_steps if self.lr_anneal else 1.0
+        return self.anneal(self.lr_anneal, step) if self.lr_anneal else 1.0
+
+    def anneal(self, rate, step: int):
+        """The linear annealing factor at `step`: 1 - rate * step / T (rate scalar or per run)."""
+        return 1.0 - rate * step / self.total_steps
 
 
 def _train_lockstep(
