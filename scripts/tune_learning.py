@@ -4,6 +4,7 @@ One invocation trains one pack: every (variant, seed) pair, where a variant is a
 Hydra overrides from VARIANTS below, under results/tune/<name>/<variant>-s<seed>/.
 
     python scripts/tune_learning.py NAME --variants plus plus_lr1e3 --seeds 100 101 --steps 500000
+    python scripts/tune_learning.py NAME --variants plus@102,103 base   # plus on its own seeds
     python scripts/tune_learning.py NAME --report        # per run: training and greedy deliveries
     python scripts/tune_learning.py r4,r5a --table       # markdown table over one or more rounds
 
@@ -59,9 +60,12 @@ FAST = [
 # v2 (eps_end 0.01, lr_anneal 1.0), so PRESET spells v1 out on top of it and every variant below
 # still names the runs it made. (r6e/r6_anneal ran after the switch, so it trained v2 itself: its
 # CSVs are byte-identical to r6b/r6_eps01_anneal's, trained in another pack.)
-V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0"]  # v2's two changes undone
+V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0", "algo.temperature=0"]  # v2 and v3 undone
 PRESET = ["algo=ddqn_plus", *TRAINED_ON, *V1]
-V2 = ["algo=ddqn_plus", *TRAINED_ON]  # the preset as shipped since round 6
+# the preset as shipped in rounds 6-16; v3 (round 16) added temperature 0.01, undone here so that
+# every V2 variant still names the runs it made
+V2 = ["algo=ddqn_plus", *TRAINED_ON, "algo.temperature=0"]
+V3 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 16, on the targets' reward
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
@@ -142,7 +146,7 @@ VARIANTS: dict[str, list[str]] = {
     + ["reward=sparse"],
     # round 10: v2 with the sparse reward, the targets' setting (rounds 1-9 trained the dual one)
     "r10_v2_sparse": [*V2, "reward=sparse"],
-    "r10_v2dqn_sparse": ["algo=dqn_plus", "reward=sparse"],
+    "r10_v2dqn_sparse": ["algo=dqn_plus", "reward=sparse", "algo.temperature=0"],
     # round 11: is the sparse reward's failure to get going (round 10) an exploration limit?
     "r11_sparse_f05": [*V2, "reward=sparse", "algo.eps_fraction=0.5"],
     "r11_sparse_eps05": [*V2, "reward=sparse", "algo.eps_end=0.05"],
@@ -165,6 +169,14 @@ VARIANTS: dict[str, list[str]] = {
     "r16_t01_a1": [*V2, "reward=sparse", "algo.temperature=0.01", "algo.temperature_anneal=1"],
     "r16_t03_a1": [*V2, "reward=sparse", "algo.temperature=0.03", "algo.temperature_anneal=1"],
     "r16_t1_a1": [*V2, "reward=sparse", "algo.temperature=0.1", "algo.temperature_anneal=1"],
+    # round 17: v3 (V2 + temperature 0.01, the preset since round 16) on the sparse reward: v3 on
+    # seeds 106-108 (like for like with r16b); a larger action gap, so that the argmax the greedy
+    # evaluation plays is decided where Boltzmann's softmax was; a larger view (env.sensor_range,
+    # RWARE's default 1 = 3x3), one pack per range since the observation size is pack-wide
+    "r17_v3": V3,
+    "r17_ag95": [*V3, "algo.action_gap=0.95"],
+    "r17_sr2": [*V3, "env.sensor_range=2"],
+    "r17_sr3": [*V3, "env.sensor_range=3"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
@@ -189,26 +201,29 @@ def train(args: argparse.Namespace) -> None:
     from warehouse_marl.config import compose_config
     from warehouse_marl.train.loop import RunSpec, train_pack
 
-    if min(args.seeds) < 100:
+    pairs = []  # (variant, seed); a variant written VARIANT@S,S,... takes its own seeds
+    for v_at in args.variants:
+        v, _, own = v_at.partition("@")
+        pairs += [(v, s) for s in ([int(x) for x in own.split(",")] if own else args.seeds)]
+    if min(s for _, s in pairs) < 100:
         sys.exit("tune_learning: tuning seeds must be >= 100 (0-9 are for reported results)")
     specs = []
-    for v in args.variants:
-        for seed in args.seeds:
-            o = [
-                *VARIANTS[v],
-                *args.extra,
-                f"seed={seed}",
-                f"train.total_steps={args.steps}",
-                f"train.eval_every={args.eval_every}",
-                f"train.eval_episodes={args.eval_episodes}",
-                f"train.checkpoint_every={args.eval_every}",
-                "results_dir=results/tune",
-                f"name={args.name}",
-                f"run={v}-s{seed}",
-                "train.progress=false",
-            ]
-            cfg = compose_config(o)
-            specs.append(RunSpec(cfg, Path(cfg.results_dir) / cfg.name / cfg.run))
+    for v, seed in pairs:
+        o = [
+            *VARIANTS[v],
+            *args.extra,
+            f"seed={seed}",
+            f"train.total_steps={args.steps}",
+            f"train.eval_every={args.eval_every}",
+            f"train.eval_episodes={args.eval_episodes}",
+            f"train.checkpoint_every={args.eval_every}",
+            "results_dir=results/tune",
+            f"name={args.name}",
+            f"run={v}-s{seed}",
+            "train.progress=false",
+        ]
+        cfg = compose_config(o)
+        specs.append(RunSpec(cfg, Path(cfg.results_dir) / cfg.name / cfg.run))
     train_pack(specs, progress=False)
 
 
