@@ -177,6 +177,10 @@ VARIANTS: dict[str, list[str]] = {
     "r17_ag95": [*V3, "algo.action_gap=0.95"],
     "r17_sr2": [*V3, "env.sensor_range=2"],
     "r17_sr3": [*V3, "env.sensor_range=3"],
+    # round 18: v3's exploration at the end of training: pure Boltzmann (no epsilon floor), and
+    # the temperature annealed half way (0.01 -> 0.005; round 16's full annealing stalled seeds)
+    "r18_eps0": [*V3, "algo.eps_end=0"],
+    "r18_ta05": [*V3, "algo.temperature_anneal=0.5"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
