@@ -181,6 +181,12 @@ VARIANTS: dict[str, list[str]] = {
     # the temperature annealed half way (0.01 -> 0.005; round 16's full annealing stalled seeds)
     "r18_eps0": [*V3, "algo.eps_end=0"],
     "r18_ta05": [*V3, "algo.temperature_anneal=0.5"],
+    # round 19: every k-th training episode played by the argmax (algo.greedy_every): v3's greedy
+    # policy loops where Q-values nearly tie, loops its Boltzmann behaviour never meets; episodes
+    # of the argmax put those loops (and their zero return) into the replay
+    "r19_g2": [*V3, "algo.greedy_every=2"],
+    "r19_g4": [*V3, "algo.greedy_every=4"],
+    "r19_g10": [*V3, "algo.greedy_every=10"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update

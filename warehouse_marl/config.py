@@ -53,6 +53,7 @@ class AlgoConfig:
     eps_fraction: float = 0.5  # CleanRL exploration_fraction: linear decay over the first half
     temperature: float = 0.0  # > 0: exploit by softmax(Q / temperature), not argmax; 0 = argmax
     temperature_anneal: float = 0.0  # temperature times 1 - temperature_anneal t / T; 0 = constant
+    greedy_every: int = 0  # every k-th training episode played greedily (no eps, no temp); 0 = off
     loss: str = "mse"  # eq. 5 (squared TD error); "huber" as an option
     max_grad_norm: float = 10.0  # EPyMARL grad_norm_clip 10, per network
     share_params: bool = False  # IQL: one network per robot; true: one per run, shared by robots
@@ -213,6 +214,7 @@ def _check_algo(cfg: Any) -> None:
     for key in ("batch_size", "buffer_size", "train_freq", "target_update"):
         _int_at_least(cfg, f"algo.{key}", 1)
     _int_at_least(cfg, "algo.learning_starts", 0)
+    _int_at_least(cfg, "algo.greedy_every", 0)
     _int_at_least(cfg, "algo.n_step", 1)
     _in_range(cfg, "algo.adam_eps", 0, math.inf, lo_open=True, hi_open=True)
     _in_range(cfg, "algo.action_gap", 0, 1)

@@ -35,6 +35,7 @@ OPTIONS = [
     "algo.lr_anneal=0.9",
     "algo.temperature=0.05",  # Boltzmann exploration: draws from the acting streams
     "algo.temperature_anneal=0.5",
+    "algo.greedy_every=3",  # every 3rd episode greedy: the flag must follow the episode index
 ]
 # DRQN on top: GRU states, sequence replay with burn-in (and the n-step returns inside windows)
 RECURRENT = [*OPTIONS, "algo.recurrent=true", "algo.seq_len=4", "algo.burn_in=2"]
@@ -46,7 +47,7 @@ CASES = pytest.mark.parametrize(
 @CASES
 def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory, options):
     # the target run's own per-run values, different from its pack mates'
-    own = ["algo.action_gap=0.5", "algo.temperature=0.2"] if options else []
+    own = ["algo.action_gap=0.5", "algo.temperature=0.2", "algo.greedy_every=2"] if options else []
     target = cfg_factory(
         "algo=ddqn",
         "reward=dual",

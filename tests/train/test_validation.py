@@ -40,6 +40,7 @@ BAD = [
     (["algo.action_gap=-0.1"], "algo.action_gap"),
     (["algo.temperature=-0.1"], "algo.temperature"),
     (["algo.temperature_anneal=1.5"], "algo.temperature_anneal"),
+    (["algo.greedy_every=-1"], "algo.greedy_every"),
     (["algo.lr_anneal=1.5"], "algo.lr_anneal"),
     (["algo.lr_anneal=-0.5"], "algo.lr_anneal"),
     (["algo.adam_eps=0"], "algo.adam_eps"),

@@ -116,6 +116,7 @@ class Schedule(NamedTuple):
     eps_duration: list[int]
     temperature: np.ndarray  # Boltzmann in place of the argmax where > 0 (agents.select_actions)
     temperature_anneal: np.ndarray  # ... times 1 - temperature_anneal * t / T, per run
+    greedy_every: np.ndarray  # every k-th episode of a run played greedily (0: never), per run
     lr_anneal: float
 
     @classmethod
@@ -142,6 +143,7 @@ class Schedule(NamedTuple):
             eps_duration=durations,
             temperature=np.array(per_run(cfgs, "algo.temperature", float)),
             temperature_anneal=np.array(per_run(cfgs, "algo.temperature_anneal", float)),
+            greedy_every=np.array(per_run(cfgs, "algo.greedy_every", int)),
             lr_anneal=float(shared(cfgs, "algo.lr_anneal")),
         )
 
@@ -152,6 +154,12 @@ class Schedule(NamedTuple):
     def temperatures(self, t: int) -> np.ndarray:
         """Each run's Boltzmann temperature at step t: temperature (1 - temperature_anneal t/T)."""
         return self.temperature * self.anneal(self.temperature_anneal, t)
+
+    def greedy_episodes(self, episodes: np.ndarray) -> np.ndarray:
+        """Which runs play their current episode (index `episodes [R]`) by the greedy policy the
+        evaluation plays: every greedy_every-th one (episodes k-1, 2k-1, ...); none where 0."""
+        k = np.maximum(self.greedy_every, 1)
+        return (self.greedy_every > 0) & ((episodes + 1) % k == 0)
 
     def lr_scale(self, step: int) -> float:
         """The factor on every run's lr at `step`: 1 - lr_anneal * step / T (1.0 when off)."""
@@ -223,10 +231,13 @@ def rl_loop(
     sim, learner, replay, rewards = pack.sim, pack.learner, pack.replay, pack.rewards
     T = sched.total_steps
     since = time.perf_counter()  # wall time is counted from checkpoint to checkpoint
+    greedy = sched.greedy_episodes(np.array([run.episode for run in runs]))
     for t in range(start, T):
-        eps = sched.epsilon(t)
-        # epsilon-greedy per run and robot (Boltzmann instead of the argmax where temperature > 0)
-        actions = learner.act(obs, eps, pack.act_rngs, sched.temperatures(t))
+        # epsilon-greedy per run and robot (Boltzmann instead of the argmax where temperature > 0);
+        # algo.greedy_every: this episode of the run plays the argmax, no epsilon, no temperature
+        eps = np.where(greedy, 0.0, sched.epsilon(t))
+        tau = np.where(greedy, 0.0, sched.temperatures(t))
+        actions = learner.act(obs, eps, pack.act_rngs, tau)
         next_obs, sim_r, terminated, truncated, info = sim.step(actions)
         shaped, task, compl = rewards(info["events"], sim_r)  # the runs' reward models
         # store the true last observation of an ended episode, not the auto-reset one; only
@@ -255,6 +266,7 @@ def rl_loop(
             rewards.reset(info["done"])  # eq. 14's m advances for the runs whose episode ended
             learner.end_episodes(info["done"])  # DRQN: their robots' GRU states back to zero
             _end_episodes(runs, counters, info["done"], step, eps, report)
+            greedy = sched.greedy_episodes(np.array([run.episode for run in runs]))
         if step % sched.eval_every == 0 or step == T:
             _evaluate(pack, runs, sched, step)
         if step % sched.checkpoint_every == 0 or step == T:
