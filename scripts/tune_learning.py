@@ -7,6 +7,7 @@ Hydra overrides from VARIANTS below, under results/tune/<name>/<variant>-s<seed>
     python scripts/tune_learning.py NAME --variants plus@102,103 base   # plus on its own seeds
     python scripts/tune_learning.py NAME --report        # per run: training and greedy deliveries
     python scripts/tune_learning.py r4,r5a --table       # markdown table over one or more rounds
+    python scripts/tune_learning.py r14,r17a --late      # the last 10% of training, per seed
 
 Seeds below 100 are refused: seeds 0-9 are for reported results and never used to choose anything.
 """
@@ -308,6 +309,40 @@ def table(args: argparse.Namespace) -> None:
         print(f"| {v} | {seeds} | " + " | ".join(cells) + " |")
 
 
+def late(args: argparse.Namespace) -> None:
+    """One markdown row per variant, the end of training as the targets judge it but less noisy than
+    one 5-episode point: greedy deliveries averaged over the eval points in the last 10% of the
+    steps (900k, 950k, 1M: 15 episodes), per seed and the count >= 15; training deliveries over
+    the last 10% and the count keeping >= 90% of the best 50-episode smoothed value."""
+    variants: dict[str, list[tuple[str, float, float, float]]] = {}
+    for name in args.name.split(","):
+        for d in sorted((Path("results/tune") / name).glob("*/eval.csv")):
+            d = d.parent
+            per = (
+                pd.read_csv(d / "episodes.csv")
+                .groupby("episode")
+                .agg(step=("step", "max"), d=("deliveries", "sum"))
+            )
+            T = int(pd.read_csv(d / "eval.csv").step.max())
+            if T < args.at[-1]:
+                continue  # stopped early: not comparable
+            ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
+            last = per.d[per.step > 0.9 * T].mean()
+            keep = last / per.d.rolling(50, min_periods=1).mean().max()
+            v, seed = d.name.rsplit("-s", 1)
+            variants.setdefault(v, []).append((seed, ev[ev.index >= 0.9 * T].mean(), last, keep))
+    print("| variant | seeds | greedy last 10% | per seed | >= 15 | train last 10% | keep >= 0.9 |")
+    print("|---|---|---:|---|---:|---:|---:|")
+    for v, rows in variants.items():
+        g = [r[1] for r in rows]
+        print(
+            f"| {v} | {','.join(r[0] for r in rows)} | {sum(g) / len(g):.2f} | "
+            + " ".join(f"{x:.1f}" for x in g)
+            + f" | {sum(x >= 15 for x in g)}/{len(g)} | {sum(r[2] for r in rows) / len(g):.2f} | "
+            f"{sum(r[3] >= 0.9 for r in rows)}/{len(g)} |"
+        )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("name")
@@ -322,8 +357,11 @@ def main() -> None:
     p.add_argument("--table", action="store_true", help="markdown table at the --at steps")
     p.add_argument("--at", nargs="+", type=int, default=[250_000, 500_000, 1_000_000])
     p.add_argument("--per-seed", action="store_true", help="--table: greedy per seed at the end")
+    p.add_argument("--late", action="store_true", help="markdown table of the last 10%% per seed")
     args = p.parse_args()
-    if args.table:
+    if args.late:
+        late(args)
+    elif args.table:
         table(args)
     elif args.report:
         report(args)
