@@ -188,6 +188,9 @@ VARIANTS: dict[str, list[str]] = {
     "r19_g2": [*V3, "algo.greedy_every=2"],
     "r19_g4": [*V3, "algo.greedy_every=4"],
     "r19_g10": [*V3, "algo.greedy_every=10"],
+    # round 20: round 18's pure Boltzmann (no epsilon floor) with the temperature annealed to the
+    # argmax (round 16's best greedy on nine seeds): training ends on the greedy policy itself
+    "r20_eps0_a1": [*V3, "algo.eps_end=0", "algo.temperature_anneal=1"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
