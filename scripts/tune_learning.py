@@ -191,6 +191,11 @@ VARIANTS: dict[str, list[str]] = {
     # round 20: round 18's pure Boltzmann (no epsilon floor) with the temperature annealed to the
     # argmax (round 16's best greedy on nine seeds): training ends on the greedy policy itself
     "r20_eps0_a1": [*V3, "algo.eps_end=0", "algo.temperature_anneal=1"],
+    # round 21: every exploration change since round 14 ends near greedy 10 on these seeds while
+    # the training deliveries are still rising at 1M: more learning per env step (twice the
+    # updates; a larger batch; one pack each, both are pack-wide)
+    "r21_tf2": [*V3, "algo.train_freq=2"],
+    "r21_b64": [*V3, "algo.batch_size=64"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
