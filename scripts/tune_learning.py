@@ -61,12 +61,15 @@ FAST = [
 # v2 (eps_end 0.01, lr_anneal 1.0), so PRESET spells v1 out on top of it and every variant below
 # still names the runs it made. (r6e/r6_anneal ran after the switch, so it trained v2 itself: its
 # CSVs are byte-identical to r6b/r6_eps01_anneal's, trained in another pack.)
-V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0", "algo.temperature=0"]  # v2 and v3 undone
+# v2, v3 and v4 undone
+V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0", "algo.temperature=0", "algo.train_freq=4"]
 PRESET = ["algo=ddqn_plus", *TRAINED_ON, *V1]
-# the preset as shipped in rounds 6-16; v3 (round 16) added temperature 0.01, undone here so that
-# every V2 variant still names the runs it made
-V2 = ["algo=ddqn_plus", *TRAINED_ON, "algo.temperature=0"]
-V3 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 16, on the targets' reward
+# the preset as shipped in rounds 6-16; v3 (round 16) added temperature 0.01 and v4 (round 21) an
+# update every 2 steps, both undone here so that every V2 variant still names the runs it made
+V2 = ["algo=ddqn_plus", *TRAINED_ON, "algo.temperature=0", "algo.train_freq=4"]
+# v3, the preset in rounds 17-22 (v4, round 21, updates every 2 steps), on the targets' reward
+V3 = ["algo=ddqn_plus", "reward=sparse", "algo.train_freq=4"]
+V4 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 21
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
@@ -147,7 +150,12 @@ VARIANTS: dict[str, list[str]] = {
     + ["reward=sparse"],
     # round 10: v2 with the sparse reward, the targets' setting (rounds 1-9 trained the dual one)
     "r10_v2_sparse": [*V2, "reward=sparse"],
-    "r10_v2dqn_sparse": ["algo=dqn_plus", "reward=sparse", "algo.temperature=0"],
+    "r10_v2dqn_sparse": [
+        "algo=dqn_plus",
+        "reward=sparse",
+        "algo.temperature=0",
+        "algo.train_freq=4",
+    ],
     # round 11: is the sparse reward's failure to get going (round 10) an exploration limit?
     "r11_sparse_f05": [*V2, "reward=sparse", "algo.eps_fraction=0.5"],
     "r11_sparse_eps05": [*V2, "reward=sparse", "algo.eps_end=0.05"],

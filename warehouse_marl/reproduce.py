@@ -3,7 +3,7 @@
     wmarl reproduce              paper scale (conf/train/paper.yaml: 20 runs x 1M) -> results/paper
     wmarl reproduce --demo       the same pipeline at demo scale (a few minutes)  -> results/demo
     wmarl reproduce --plus       the same grid with the tuned learners (algo=dqn_plus,ddqn_plus,
-                                 docs/learning.md) -> results/paper-plus-v3, its report setting each
+                                 docs/learning.md) -> results/paper-plus-v4, its report setting each
                                  claim's verdict beside the paper-faithful sweep's
     wmarl reproduce -- seed=5,6  extra Hydra overrides for the sweep
 
@@ -24,8 +24,9 @@ from pathlib import Path
 
 # the tuned grid's directory suffix: results/paper-plus holds v1 of the presets (eps_end 0.05, no
 # lr annealing), results/paper-plus-v2 v2 (no Boltzmann exploration; the runs' config.yaml record
-# every value); v3 is conf/algo/dqn_plus.yaml now
-PLUS_NAME = "plus-v3"
+# every value), results/paper-plus-v3 v3 (an update every 4 steps, not 2); v4 is
+# conf/algo/dqn_plus.yaml now
+PLUS_NAME = "plus-v4"
 
 
 def hardware() -> str:

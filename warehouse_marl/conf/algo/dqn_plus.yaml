@@ -13,7 +13,8 @@ dueling: true            # Wang et al. 2016 (the paper's ref. 11)
 share_params: true       # one network per run, fed both robots' transitions (EPyMARL's RWARE setting)
 agent_id: true           # with share_params: which robot is acting (EPyMARL obs_agent_id)
 normalize_obs: true      # x, y in [0, 1] like every other feature
-train_freq: 4            # CleanRL dqn.py's Atari setting; 10 (the paper preset's) was worse (ablation)
+train_freq: 2            # v4, r21: an update every 2 steps; 4 (CleanRL's Atari setting) in v1-v3,
+                         # 10 (the paper preset's) worse; sparse greedy 14.8 vs 9.9 (seeds 100-105)
 loss: huber              # Mnih et al. 2015's error clipping
 eps_fraction: 0.2        # epsilon 1 -> eps_end over the first 200k of 1M steps
 eps_end: 0.01            # v2, r5: 0.01 beat 0.05 (greedy 11.8 vs 6.9 at 1M, seeds 100-102)
