@@ -204,10 +204,10 @@ VARIANTS: dict[str, list[str]] = {
     # updates; a larger batch; one pack each, both are pack-wide)
     "r21_tf2": [*V3, "algo.train_freq=2"],
     "r21_b64": [*V3, "algo.batch_size=64"],
-    # round 22: the dual tables re-chosen for v3 (issue item 5), the three candidates of r7a
-    "r22_dual_shipped": [*V3, "reward=dual"],
-    "r22_dual_first": [*V3, *DUAL_FIRST],
-    "r22_dual_middle": [*V3, *DUAL_MIDDLE],
+    # round 22: the dual tables re-chosen for v4 (issue item 5), the three candidates of r7a
+    "r22_dual_shipped": [*V4, "reward=dual"],
+    "r22_dual_first": [*V4, *DUAL_FIRST],
+    "r22_dual_middle": [*V4, *DUAL_MIDDLE],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
