@@ -231,7 +231,11 @@ def rl_loop(
     sim, learner, replay, rewards = pack.sim, pack.learner, pack.replay, pack.rewards
     T = sched.total_steps
     since = time.perf_counter()  # wall time is counted from checkpoint to checkpoint
-    greedy = sched.greedy_episodes(np.array([run.episode for run in runs]))
+
+    def greedy_now() -> np.ndarray:  # algo.greedy_every: the runs whose episode plays the argmax
+        return sched.greedy_episodes(np.array([run.episode for run in runs]))
+
+    greedy = greedy_now()
     for t in range(start, T):
         # epsilon-greedy per run and robot (Boltzmann instead of the argmax where temperature > 0);
         # algo.greedy_every: this episode of the run plays the argmax, no epsilon, no temperature
@@ -266,7 +270,7 @@ def rl_loop(
             rewards.reset(info["done"])  # eq. 14's m advances for the runs whose episode ended
             learner.end_episodes(info["done"])  # DRQN: their robots' GRU states back to zero
             _end_episodes(runs, counters, info["done"], step, eps, report)
-            greedy = sched.greedy_episodes(np.array([run.episode for run in runs]))
+            greedy = greedy_now()
         if step % sched.eval_every == 0 or step == T:
             _evaluate(pack, runs, sched, step)
         if step % sched.checkpoint_every == 0 or step == T:
