@@ -258,12 +258,17 @@ def train(args: argparse.Namespace) -> None:
     train_pack(specs, progress=False)
 
 
+def per_episode(run_dir: Path) -> pd.DataFrame:
+    """A run's training episodes: last step and deliveries (both robots together), one row each."""
+    ep = pd.read_csv(run_dir / "episodes.csv")
+    return ep.groupby("episode").agg(step=("step", "max"), d=("deliveries", "sum"))
+
+
 def report(args: argparse.Namespace) -> None:
     root = Path("results/tune") / args.name
     rows = []
     for d in sorted(p for p in root.iterdir() if (p / "episodes.csv").exists()):
-        ep = pd.read_csv(d / "episodes.csv")
-        per_ep = ep.groupby("episode").agg(step=("step", "max"), d=("deliveries", "sum"))
+        per_ep = per_episode(d)
         blocks = (per_ep.step - 1) // args.block
         train_curve = per_ep.groupby(blocks).d.mean().round(2).tolist()
         ev = pd.read_csv(d / "eval.csv") if (d / "eval.csv").exists() else None
@@ -307,8 +312,7 @@ def table(args: argparse.Namespace) -> None:
     for v, dirs in variants.items():
         train, greedy = [[] for _ in at], [[] for _ in at]
         for d in dirs:
-            ep = pd.read_csv(d / "episodes.csv")
-            per = ep.groupby("episode").agg(step=("step", "max"), d=("deliveries", "sum"))
+            per = per_episode(d)
             ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
             for i, a in enumerate(at):
                 win = per.d[(per.step > a - 50_000) & (per.step <= a)]
@@ -338,15 +342,11 @@ def late(args: argparse.Namespace) -> None:
     for name in args.name.split(","):
         for d in sorted((Path("results/tune") / name).glob("*/eval.csv")):
             d = d.parent
-            per = (
-                pd.read_csv(d / "episodes.csv")
-                .groupby("episode")
-                .agg(step=("step", "max"), d=("deliveries", "sum"))
-            )
-            T = int(pd.read_csv(d / "eval.csv").step.max())
+            ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
+            T = int(ev.index.max())
             if T < args.at[-1]:
                 continue  # stopped early: not comparable
-            ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
+            per = per_episode(d)
             last = per.d[per.step > 0.9 * T].mean()
             keep = last / per.d.rolling(50, min_periods=1).mean().max()
             v, seed = d.name.rsplit("-s", 1)
