@@ -210,10 +210,12 @@ VARIANTS: dict[str, list[str]] = {
     "r22_dual_middle": [*V4, *DUAL_MIDDLE],
     # round 23: on v4 (train_freq 2), sparse: v4 itself on seeds 106-108; the temperature
     # annealed to the argmax (round 16's best exploration change, now with twice the updates); a
+    # shorter epsilon decay (v4's slow sparse seeds are still rising at 1M); a
     # batch of 64 on top of v4 (round 21's other gain; pack-wide, its own pack)
     "r23_v4": V4,
     "r23_ta1": [*V4, "algo.temperature_anneal=1"],
     "r23_b64": [*V4, "algo.batch_size=64"],
+    "r23_f01": [*V4, "algo.eps_fraction=0.1"],  # epsilon over 100k: exploit (Boltzmann) sooner
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
