@@ -216,6 +216,20 @@ VARIANTS: dict[str, list[str]] = {
     "r23_ta1": [*V4, "algo.temperature_anneal=1"],
     "r23_b64": [*V4, "algo.batch_size=64"],
     "r23_f01": [*V4, "algo.eps_fraction=0.1"],  # epsilon over 100k: exploit (Boltzmann) sooner
+    # round 24: the ablation of v4 on the sparse reward (issue item 3), seeds 100-102: each option
+    # removed in turn (v4 itself is r21_tf2, without train_freq 2 it is v3 = r14_t01); the
+    # pack-wide removals one pack each. Round 25: the dual tables for v4 on seeds 102-105 (the
+    # r22_dual_* variants; with r22a's 100-101, six seeds)
+    "a4_no_al": [*V4, "algo.action_gap=0"],
+    "a4_eps05": [*V4, "algo.eps_end=0.05"],
+    "a4_no_temp": [*V4, "algo.temperature=0"],
+    "a4_dqn": ["algo=dqn_plus", "reward=sparse"],  # eq. 7 instead of eq. 8
+    "a4_no_nstep": [*V4, "algo.n_step=1"],
+    "a4_no_dueling": [*V4, "algo.dueling=false"],
+    "a4_no_share": [*V4, "algo.share_params=false", "algo.agent_id=false"],
+    "a4_no_norm": [*V4, "algo.normalize_obs=false"],
+    "a4_mse": [*V4, "algo.loss=mse"],
+    "a4_no_anneal": [*V4, "algo.lr_anneal=0"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
