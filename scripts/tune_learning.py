@@ -218,8 +218,8 @@ VARIANTS: dict[str, list[str]] = {
     "r23_f01": [*V4, "algo.eps_fraction=0.1"],  # epsilon over 100k: exploit (Boltzmann) sooner
     # round 24: the ablation of v4 on the sparse reward (issue item 3), seeds 100-102: each option
     # removed in turn (v4 itself is r21_tf2, without train_freq 2 it is v3 = r14_t01); the
-    # pack-wide removals one pack each. Round 25: the dual tables for v4 on seeds 102-105 (the
-    # r22_dual_* variants; with r22a's 100-101, six seeds)
+    # pack-wide removals one pack each (r24_<option>). Packed with the per-run removals in r24a:
+    # the dual tables for v4 on seeds 102-105 (r22_dual_*; with r22a's 100-101, six seeds)
     "a4_no_al": [*V4, "algo.action_gap=0"],
     "a4_eps05": [*V4, "algo.eps_end=0.05"],
     "a4_no_temp": [*V4, "algo.temperature=0"],
