@@ -317,6 +317,11 @@ def report(args: argparse.Namespace) -> None:
         print(f"    greedy : {g}")
 
 
+def wanted(run_dir: Path, args: argparse.Namespace) -> bool:
+    """--only-seeds: report only the runs of these seeds (e.g. a 3-seed ablation row from a 6-seed round)."""
+    return not args.only_seeds or int(run_dir.name.rsplit("-s", 1)[1]) in args.only_seeds
+
+
 def table(args: argparse.Namespace) -> None:
     """One markdown row per variant: training deliveries (mean over the 50k steps before each
     point) and greedy deliveries (eval.csv at the point), mean over seeds (seeds listed)."""
@@ -324,6 +329,8 @@ def table(args: argparse.Namespace) -> None:
     for name in args.name.split(","):  # NAME may list several tuning rounds: r4,abl1m_x,...
         root = Path("results/tune") / name
         for d in sorted(p for p in root.iterdir() if (p / "episodes.csv").exists()):
+            if not wanted(d, args):
+                continue
             variants.setdefault(d.name.rsplit("-s", 1)[0], []).append(d)
     at = args.at
     head = [f"train {a // 1000}k" for a in at] + [f"greedy {a // 1000}k" for a in at]
@@ -364,6 +371,8 @@ def late(args: argparse.Namespace) -> None:
     for name in args.name.split(","):
         for d in sorted((Path("results/tune") / name).glob("*/eval.csv")):
             d = d.parent
+            if not wanted(d, args):
+                continue
             ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
             T = int(ev.index.max())
             if T < args.at[-1]:
@@ -400,6 +409,7 @@ def main() -> None:
     p.add_argument("--at", nargs="+", type=int, default=[250_000, 500_000, 1_000_000])
     p.add_argument("--per-seed", action="store_true", help="--table: greedy per seed at the end")
     p.add_argument("--late", action="store_true", help="markdown table of the last 10%% per seed")
+    p.add_argument("--only-seeds", nargs="+", type=int, help="--table / --late: only these seeds")
     args = p.parse_args()
     if args.late:
         late(args)
