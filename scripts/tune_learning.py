@@ -318,7 +318,7 @@ def report(args: argparse.Namespace) -> None:
 
 
 def wanted(run_dir: Path, args: argparse.Namespace) -> bool:
-    """--only-seeds: report only the runs of these seeds (e.g. a 3-seed ablation row from a 6-seed round)."""
+    """--only-seeds: only the runs of these seeds (a 3-seed ablation row out of a 6-seed round)."""
     return not args.only_seeds or int(run_dir.name.rsplit("-s", 1)[1]) in args.only_seeds
 
 
