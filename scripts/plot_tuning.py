@@ -1,9 +1,9 @@
 """Figures for docs/learning.md from the tuning runs under results/tune (seeds >= 100 only).
 
-    python scripts/plot_tuning.py OUT.png SWEEP/VARIANT [SWEEP/VARIANT ...] [--title T]
+    python scripts/plot_tuning.py OUT.png SPEC [SPEC ...] [--title T] [--bars] [--only-seeds S ...]
 
 SWEEP may join several rounds with "+" (r10+r13a/r10_v2_sparse: one variant's seeds from both).
-SPEC may end in :LABEL, the name shown in the legend (r21a/r21_tf2:v4).
+SPEC is SWEEP/VARIANT, optionally ending in :LABEL, the name shown (r21a/r21_tf2:v4).
 
 Left: training deliveries per episode (both robots, 50-episode trailing mean), one line per seed,
 one colour per variant. Right: greedy evaluation deliveries per episode (eval.csv) at each
