@@ -2,8 +2,8 @@
 
     python scripts/plot_tuning.py OUT.png SPEC [SPEC ...] [--title T] [--bars] [--only-seeds S ...]
 
-SWEEP may join several rounds with "+" (r10+r13a/r10_v2_sparse: one variant's seeds from both).
 SPEC is SWEEP/VARIANT, optionally ending in :LABEL, the name shown (r21a/r21_tf2:v4).
+SWEEP may join several rounds with "+" (r10+r13a/r10_v2_sparse: one variant's seeds from both).
 
 Left: training deliveries per episode (both robots, 50-episode trailing mean), one line per seed,
 one colour per variant. Right: greedy evaluation deliveries per episode (eval.csv) at each
