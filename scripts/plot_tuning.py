@@ -24,6 +24,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
+from tune_learning import late_greedy, per_episode, seed_of  # noqa: E402  (scripts/ on the path)
 
 ROOT = Path("results/tune")
 
@@ -35,8 +36,7 @@ def runs(spec: str, only: list[int] | None = None) -> list[Path]:
             p
             for s in sweeps.split("+")
             for p in (ROOT / s).glob(f"{variant}-s*")
-            if (p / "episodes.csv").exists()
-            and (not only or int(p.name.rsplit("-s", 1)[1]) in only)
+            if (p / "episodes.csv").exists() and (not only or seed_of(p) in only)
         ),
         key=lambda p: p.name,
     )
@@ -52,7 +52,7 @@ def bars(args: argparse.Namespace) -> None:
         late = []
         for d in runs(spec, args.only_seeds):
             ev = pd.read_csv(d / "eval.csv").groupby("step").deliveries.sum()
-            late.append(ev[ev.index >= 0.9 * ev.index.max()].mean())
+            late.append(late_greedy(ev))
         if late:
             ax.barh(y, sum(late) / len(late), color="C0" if y else "C1", alpha=0.6)
             ax.plot(late, [y] * len(late), "o", color="k", ms=3)
@@ -82,8 +82,7 @@ def main() -> None:
         colour = f"C{c}"
         evals = []
         for i, d in enumerate(runs(spec, args.only_seeds)):
-            ep = pd.read_csv(d / "episodes.csv")
-            per = ep.groupby("episode").agg(step=("step", "max"), d=("deliveries", "sum"))
+            per = per_episode(d)
             ax.plot(
                 per.step,
                 per.d.rolling(50, min_periods=50).mean(),

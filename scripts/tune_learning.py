@@ -317,9 +317,20 @@ def report(args: argparse.Namespace) -> None:
         print(f"    greedy : {g}")
 
 
+def seed_of(run_dir: Path) -> int:
+    """The seed of a tuning run directory named VARIANT-sSEED."""
+    return int(run_dir.name.rsplit("-s", 1)[1])
+
+
+def late_greedy(ev: pd.Series) -> float:
+    """Greedy deliveries (eval.csv summed over robots, indexed by step) averaged over the eval
+    points of the last 10% of the steps: 900k, 950k and 1M for a 1M-step run."""
+    return ev[ev.index >= 0.9 * ev.index.max()].mean()
+
+
 def wanted(run_dir: Path, args: argparse.Namespace) -> bool:
     """--only-seeds: only the runs of these seeds (a 3-seed ablation row out of a 6-seed round)."""
-    return not args.only_seeds or int(run_dir.name.rsplit("-s", 1)[1]) in args.only_seeds
+    return not args.only_seeds or seed_of(run_dir) in args.only_seeds
 
 
 def table(args: argparse.Namespace) -> None:
@@ -381,7 +392,7 @@ def late(args: argparse.Namespace) -> None:
             last = per.d[per.step > 0.9 * T].mean()
             keep = last / per.d.rolling(50, min_periods=1).mean().max()
             v, seed = d.name.rsplit("-s", 1)
-            variants.setdefault(v, []).append((seed, ev[ev.index >= 0.9 * T].mean(), last, keep))
+            variants.setdefault(v, []).append((seed, late_greedy(ev), last, keep))
     print("| variant | seeds | greedy last 10% | per seed | >= 15 | train last 10% | keep >= 0.9 |")
     print("|---|---|---:|---|---:|---:|---:|")
     for v, rows in variants.items():
