@@ -3,8 +3,9 @@
     wmarl reproduce              paper scale (conf/train/paper.yaml: 20 runs x 1M) -> results/paper
     wmarl reproduce --demo       the same pipeline at demo scale (a few minutes)  -> results/demo
     wmarl reproduce --plus       the same grid with the tuned learners (algo=dqn_plus,ddqn_plus,
-                                 docs/learning.md) -> results/paper-plus-v4, its report setting each
-                                 claim's verdict beside the paper-faithful sweep's
+                                 docs/learning.md) and the dual tables re-chosen for them
+                                 (reward=sparse,dual_plus) -> results/paper-plus-v5, its report
+                                 setting each claim's verdict beside the paper-faithful sweep's
     wmarl reproduce -- seed=5,6  extra Hydra overrides for the sweep
 
 Re-running after an interruption resumes: finished runs are skipped, the others continue from their
@@ -24,9 +25,12 @@ from pathlib import Path
 
 # the tuned grid's directory suffix: results/paper-plus holds v1 of the presets (eps_end 0.05, no
 # lr annealing), results/paper-plus-v2 v2 (no Boltzmann exploration; the runs' config.yaml record
-# every value), results/paper-plus-v3 v3 (an update every 4 steps, not 2); v4 is
-# conf/algo/dqn_plus.yaml now
-PLUS_NAME = "plus-v4"
+# every value), results/paper-plus-v3 v3 (an update every 4 steps, not 2), results/paper-plus-v4
+# v4 (conf/algo/dqn_plus.yaml now) with the shipped dual tables (reward=dual); v5 is v4 with the
+# dual tables re-chosen for it (reward=dual_plus)
+PLUS_NAME = "plus-v5"
+# what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
+PLUS_AXES = ("algo=dqn_plus,ddqn_plus", "reward=sparse,dual_plus")
 
 
 def hardware() -> str:
@@ -93,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--plus",
         action="store_true",
-        help=f"the tuned learners' grid (algo=dqn_plus,ddqn_plus) -> results/<scale>-{PLUS_NAME}",
+        help=f"the tuned learners' grid ({' '.join(PLUS_AXES)}) -> results/<scale>-{PLUS_NAME}",
     )
     p.add_argument("overrides", nargs="*", help="extra Hydra overrides for the sweep")
     args = p.parse_args(argv)
@@ -109,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         f"train={scale}",
         f"name={name}",
         f"results_dir={args.results_dir}",
-        *(["algo=dqn_plus,ddqn_plus"] if args.plus else []),
+        *(PLUS_AXES if args.plus else ()),
         *args.overrides,
     ]
     if args.jobs > 1:

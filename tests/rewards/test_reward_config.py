@@ -22,7 +22,7 @@ from warehouse_marl.rewards import (
 from warehouse_marl.rewards.scripted import CYCLE, D, P, R, T, X
 
 CONF = Path(warehouse_marl.__file__).parent / "conf"
-GROUP_FILES = ("sparse", "dual", "segmented", "dual_cooperative", "two_stage")
+GROUP_FILES = ("sparse", "dual", "dual_plus", "segmented", "dual_cooperative", "two_stage")
 
 
 def bad(key_pattern: str, n_agents: int = 2, total_episodes: int | None = None, **kw):

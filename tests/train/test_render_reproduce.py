@@ -58,11 +58,11 @@ def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_pape
     )
     assert p.returncode == 0, p.stderr[-3000:]
     plus = tmp_path / f"demo-{PLUS_NAME}"  # the presets' version names the directory
-    algos = {
-        json.loads((d / "summary.json").read_text())["run"].split("-")[0]
+    cases = {
+        tuple(json.loads((d / "summary.json").read_text())["run"].split("-")[:2])
         for d in plus.iterdir()
         if (d / "summary.json").exists()
-    }
-    assert algos == {"dqn_plus", "ddqn_plus"}
+    }  # the tuned presets with the sparse reward and the dual tables re-chosen for them
+    assert cases == {(a, r) for a in ("dqn_plus", "ddqn_plus") for r in ("sparse", "dual_plus")}
     report = (plus / "report.md").read_text()
     assert "demo" in report and plus.name in report  # both sweeps' verdicts, side by side
