@@ -230,6 +230,12 @@ VARIANTS: dict[str, list[str]] = {
     "a4_no_norm": [*V4, "algo.normalize_obs=false"],
     "a4_mse": [*V4, "algo.loss=mse"],
     "a4_no_anneal": [*V4, "algo.lr_anneal=0"],
+    # round 25: aimed at v4's low runs (round 23: slow learners, a chance event of the run, not
+    # of its seed), seeds 100-108 paired with v4's r21a + r23a: more learning per env step again
+    # (an update every step; round 21's 4 -> 2 was v4's largest gain) and a wider network (never
+    # tried since round 1's 128x128 with batch 64 and LayerNorm); pack-wide, one pack each
+    "r25_tf1": [*V4, "algo.train_freq=1"],
+    "r25_h128": [*V4, "algo.hidden=[128,128]"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
