@@ -10,7 +10,9 @@ Model No. 1 and No. 2) is an image that the text does not carry. The text only s
 "higher reward values for initial actions" and RM2 "for the latter actions" (section 3.2.3), and
 that a full action's partial rewards sum to at most the maximum reward value (eq. 10). The tables
 below (`RM1_DEFAULT`, `RM2_DEFAULT`, `SEGMENTED_DEFAULT`) are the one place they are written: the
-YAML presets and the docs take them from here. Every table sums to exactly max_reward = 1, so that
+YAML presets and the docs take them from here. The one exception is `conf/reward/dual_plus.yaml`,
+the dual tables chosen again for the tuned learners (`docs/learning.md` section 3.4), which writes
+its two tables itself. Every table sums to exactly max_reward = 1, so that
 a full action is worth what the sparse delivery is worth at m = 0 (eq. 10's "should equal").
 
 How the dual tables were chosen (on tuning seeds 100-103 only, never on the report's seeds 0-4;
