@@ -238,12 +238,12 @@ VARIANTS: dict[str, list[str]] = {
     "r25_h128": [*V4, "algo.hidden=[128,128]"],
     # round 26: per-run keys that cost no grid time and were last tuned on the dual reward at
     # v1 (lr, round 2) or never (gamma, the epsilon decay's length upward), on v4's seeds 100-105:
-    # a faster learner for the slow runs (lr x2), a larger action gap in the loop states, where
+    # a faster learner for the slow runs (lr x2; packed with gamma in r26a, r26_f03 alone in
+    # r26b), a larger action gap in the loop states, where
     # the true gap is (1 - gamma) V (gamma 0.98), and more of the early exploration (300k steps)
     "r26_lr6e4": [*V4, "algo.lr=0.0006"],
     "r26_g98": [*V4, "algo.gamma=0.98"],
     "r26_f03": [*V4, "algo.eps_fraction=0.3"],
-    "r26_lr15e5": [*V4, "algo.lr=0.00015"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
