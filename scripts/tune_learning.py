@@ -236,11 +236,10 @@ VARIANTS: dict[str, list[str]] = {
     # tried since round 1's 128x128 with batch 64 and LayerNorm); pack-wide, one pack each
     "r25_tf1": [*V4, "algo.train_freq=1"],
     "r25_h128": [*V4, "algo.hidden=[128,128]"],
-    # round 26: per-run keys that cost no grid time and were last tuned on the dual reward at
-    # v1 (lr, round 2) or never (gamma, the epsilon decay's length upward), on v4's seeds 100-105:
-    # a faster learner for the slow runs (lr x2; packed with gamma in r26a, r26_f03 alone in
-    # r26b), a larger action gap in the loop states, where
-    # the true gap is (1 - gamma) V (gamma 0.98), and more of the early exploration (300k steps)
+    # round 26: per-run keys that cost no grid time, on v4's seeds 100-105 (r26a: lr and gamma,
+    # r26b: the decay): lr x2 (last tuned in round 2, on the dual reward) for the slow runs;
+    # gamma 0.98 (never tuned) for a larger action gap in the loop states, where the true gap is
+    # (1 - gamma) V; epsilon decayed over 300k steps (round 23's 100k was worse than 200k)
     "r26_lr6e4": [*V4, "algo.lr=0.0006"],
     "r26_g98": [*V4, "algo.gamma=0.98"],
     "r26_f03": [*V4, "algo.eps_fraction=0.3"],
