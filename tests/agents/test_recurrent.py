@@ -43,9 +43,10 @@ def test_unroll_resets_the_state_where_an_episode_starts():
     resets = torch.zeros(1, 2, 6, dtype=torch.bool)
     resets[0, 0, 3] = True  # sequence 0: a new episode at t=3
     hs = net.unroll(x, resets)
-    # after the reset, sequence 0 is the same as unrolling its suffix from zeros
-    suffix = net.unroll(x[:, :1, 3:], torch.zeros(1, 1, 3, dtype=torch.bool))
-    assert torch.equal(hs[:, :1, 3:], suffix)
+    # after the reset, sequence 0 is the same as unrolling its suffix from zeros (in a batch of
+    # two, as above: MKL may give a matmul's rows other bits when the batch has one row)
+    suffix = net.unroll(x[:, :, 3:], torch.zeros(1, 2, 3, dtype=torch.bool))
+    assert torch.equal(hs[:, :1, 3:], suffix[:, :1])
     # ... and sequence 1 (no reset) carries the state through
     no_reset = net.unroll(x[:, 1:, 3:], torch.zeros(1, 1, 3, dtype=torch.bool))
     assert not torch.equal(hs[:, 1:, 3:], no_reset)
