@@ -243,6 +243,11 @@ VARIANTS: dict[str, list[str]] = {
     "r26_lr6e4": [*V4, "algo.lr=0.0006"],
     "r26_g98": [*V4, "algo.gamma=0.98"],
     "r26_f03": [*V4, "algo.eps_fraction=0.3"],
+    # round 27: v4's greedy shortfall is exact loops (docs/learning.md 1.1: the joint state of an
+    # episode repeats, so the deterministic policy repeats it to the end); the step count in the
+    # observation (env.obs_time; pack-wide) makes every state of an episode new. Seeds 100-108
+    # (paired with v4's r21a + r23a) and 109-117 (one pack each)
+    "r27_time": [*V4, "env.obs_time=true"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update

@@ -31,6 +31,7 @@ class EnvConfig:
     # it decide what the agents learn from, so this only matters for `info` and the gym wrapper
     reward_type: str = "individual"
     time_limit: str = "truncate"  # "truncate" bootstraps through the step limit; "done" is RWARE's
+    obs_time: bool = False  # not RWARE's: rows end with the step count (Pardo et al. 2018)
 
 
 @dataclass

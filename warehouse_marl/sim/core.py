@@ -70,6 +70,11 @@ class VecWarehouse:
     ended), and rewards, events, `terminated` and `truncated` belong to the step that ended it.
     With `autoreset=False` ended envs keep stepping until `reset()`.
 
+    `obs_time=True` (not RWARE's) appends the env's step count to every robot's row: the time a
+    fixed-horizon task has left is part of its state (Pardo et al. 2018, "Time limits in
+    reinforcement learning"), and a deterministic policy then never sees one state twice in an
+    episode, so it cannot repeat a loop for the rest of it (docs/learning.md 1.1).
+
     Time limits: reaching `max_steps` (or `max_inactivity_steps` steps without a delivery, as
     RWARE) is reported as `truncated` by default; `time_limit="done"` reports it as `terminated`.
 
@@ -94,6 +99,7 @@ class VecWarehouse:
         time_limit: str = "truncate",
         max_inactivity_steps: int | None = None,
         autoreset: bool = True,
+        obs_time: bool = False,
     ) -> None:
         lay = self.layout = get_layout(layout)
         n_agents, n_envs, rq = _check_sizes(lay, n_agents, n_envs, request_queue_size)
@@ -114,8 +120,11 @@ class VecWarehouse:
         self.request_queue_size = rq
         self.reward_type, self.time_limit = rt, time_limit
         self.autoreset = bool(autoreset)
+        self.obs_time = bool(obs_time)
+        if self.obs_time and self.max_steps is None:
+            raise ValueError("obs_time needs a step limit: max_steps must not be None")
         self.height, self.width, self.goals = lay.height, lay.width, lay.goals
-        self.obs_dim = obs_dim_for(self.sensor_range)
+        self.obs_dim = obs_dim_for(self.sensor_range) + self.obs_time
 
         self._world = w = World(Grid(lay, self.sensor_range), n_envs, n_agents, lay.n_shelves, rq)
         # the public state arrays are the World's (written in place only, never rebound)
@@ -176,8 +185,13 @@ class VecWarehouse:
         self._kernel.sync()
 
     def observe(self) -> np.ndarray:
-        """RWARE's flattened observation (`msg_bits=0`, absolute coordinates), float32 [B, N, D]."""
-        return self._kernel.observe()
+        """RWARE's flattened observation (`msg_bits=0`, absolute coordinates), float32 [B, N, D];
+        with `obs_time`, each robot's row ends with its env's step count (0 .. max_steps)."""
+        obs = self._kernel.observe()
+        if not self.obs_time:
+            return obs
+        t = np.broadcast_to(self.steps.astype(np.float32)[:, None, None], (*obs.shape[:2], 1))
+        return np.concatenate([obs, t], axis=-1)
 
     def step(
         self, actions: np.ndarray
@@ -188,10 +202,10 @@ class VecWarehouse:
         rewards, events, deliveries, over, ended = self._kernel.step(actions)
         never = np.zeros(self.n_envs, dtype=bool)
         terminated, truncated = (over, never) if self.time_limit == "done" else (never, over)
-        obs = final_obs = self._kernel.observe()
+        obs = final_obs = self.observe()
         if ended and self.autoreset:
             self._reset_envs(np.nonzero(over)[0])
-            obs = self._kernel.observe()
+            obs = self.observe()
         info = {
             "events": events,
             "deliveries": deliveries,

@@ -56,6 +56,8 @@ def observation_bounds(env: VecWarehouse) -> tuple[np.ndarray, np.ndarray]:
     low = np.zeros(d, dtype=np.float32)
     high = np.ones(d, dtype=np.float32)
     high[:2] = float(max(int(env.height), int(env.width)) - 1)
+    if env.obs_time:  # the step count ends the row
+        high[-1] = float(env.max_steps)
     return low, high
 
 

@@ -60,6 +60,7 @@ def make_sim(env_cfg: DictConfig, n_envs: int, autoreset: bool = True) -> VecWar
         reward_type=env_cfg.reward_type,
         time_limit=env_cfg.time_limit,
         autoreset=autoreset,
+        obs_time=bool(env_cfg.get("obs_time", False)),  # absent from configs written before it
     )
 
 
@@ -93,20 +94,27 @@ def make_learner(
 
 
 def obs_scale(env: VecWarehouse) -> np.ndarray:
-    """Per-feature input scale putting RWARE's absolute x, y (features 0, 1) in [0, 1]; every
-    other feature is a 0/1 flag."""
+    """Per-feature input scale putting RWARE's absolute x, y (features 0, 1) and, with
+    `env.obs_time`, the step count (the last feature) in [0, 1]; the rest are 0/1 flags."""
     scale = np.ones(env.obs_dim, np.float32)
     scale[0], scale[1] = 1.0 / max(1, env.width - 1), 1.0 / max(1, env.height - 1)
+    if env.obs_time:
+        scale[-1] = 1.0 / env.max_steps
     return scale
 
 
 def make_replay(
     cfgs: Sequence[DictConfig], env: VecWarehouse, device: torch.device | str = "cpu"
 ) -> BatchedReplay:
-    """One replay array for the pack (uint8 observations: exact below 256 cells a side)."""
-    check = max(env.height, env.width) > 255
+    """One replay array for the pack: uint8 observations (exact below 256 cells a side), uint16
+    where `env.obs_time` puts a step count above 255 in them."""
+    top = max(env.height, env.width, env.max_steps if env.obs_time else 0)
+    dtype = np.uint8 if top <= 255 else np.uint16
+    check = top > np.iinfo(dtype).max
     size = int(shared(cfgs, "algo.buffer_size"))
-    return BatchedReplay(len(cfgs), size, env.n_agents, env.obs_dim, check=check, device=device)
+    return BatchedReplay(
+        len(cfgs), size, env.n_agents, env.obs_dim, dtype, check=check, device=device
+    )
 
 
 class RewardGroups:
