@@ -8,11 +8,20 @@ run of such steps, how often it carried a shelf and how often a shelf that is no
 it has delivered, or picked by mistake: only putting it down on a free slot leads to another
 delivery), its deliveries, and the Q-value gap between the best and the second-best action (small
 gaps: the greedy choice is a near tie).
+
+`--loops` instead plays greedy episodes one by one and reports, per episode, its deliveries and
+whether it fell into an exact loop: the joint state (robots, shelves, requests and the whole
+observation, so with `env.obs_time` never) seen before in the episode, after which a deterministic
+policy in a deterministic simulator repeats the same cycle to the episode's end; with the step
+it closed, its period, and the steps since the last delivery when the episode ended.
+
+    python scripts/diagnose_policy.py RUN_DIR [RUN_DIR ...] --loops --episodes 10
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import numpy as np
@@ -41,14 +50,67 @@ def load(run_dir: Path):
     return cfg, env, learner, int(ckpt["step"])
 
 
+def loops(run_dir: Path, episodes: int, seed: int) -> list[tuple[int, int | None, int | None, int]]:
+    """Per greedy episode: (deliveries, step the loop closed, its period, steps since the last
+    delivery at the end); loop step and period None where no state repeated."""
+    cfg, env, learner, step = load(run_dir)
+    obs = env.reset(seed=[seed])
+    out: list[tuple[int, int | None, int | None, int]] = []
+    seen: dict[str, int] = {}
+    t = d = since = 0
+    closed: tuple[int, int] | None = None
+    while len(out) < episodes:
+        w = env.state_dict(0)
+        key = json.dumps([w["agents"], w["shelves"], w["requests"], obs.tolist()], default=str)
+        if closed is None and key in seen:
+            closed = (t, t - seen[key])
+        seen.setdefault(key, t)
+        act = learner.q_values(obs)[0].numpy().argmax(-1)[None]
+        obs, _, _, _, info = env.step(act)
+        got = int(info["deliveries"][0].sum())
+        d, since, t = d + got, 0 if got else since + 1, t + 1
+        if info["done"][0]:
+            learner.end_episodes(info["done"])
+            out.append((d, *(closed or (None, None)), since))
+            seen, t, d, since, closed = {}, 0, 0, 0, None
+    return out
+
+
+def print_loops(run_dirs: list[Path], episodes: int, seed: int) -> None:
+    looped, free = [], []
+    for r in run_dirs:
+        eps = loops(r, episodes, seed)
+        print(f"{r}: {', '.join(str(e[0]) + ('L' if e[1] is not None else '') for e in eps)}")
+        for d, at, period, _ in eps:
+            (looped if at is not None else free).append((d, at, period))
+    n = len(looped) + len(free)
+
+    def mean(xs: list) -> float:
+        return sum(xs) / len(xs) if xs else float("nan")
+
+    print(
+        f"{n} greedy episodes (L: an exact loop): {len(looped)} loop ({len(looped) / n:.0%}), "
+        f"delivering {mean([x[0] for x in looped]):.2f} per episode (the loop closed at step "
+        f"{mean([x[1] for x in looped]):.0f} on average; period 1 in "
+        f"{sum(x[2] == 1 for x in looped)}); the other {len(free)} deliver "
+        f"{mean([x[0] for x in free]):.2f}; all {mean([x[0] for x in looped + free]):.2f}"
+    )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("run_dir", type=Path)
+    p.add_argument("run_dir", type=Path, nargs="+")
+    p.add_argument("--loops", action="store_true", help="per-episode loops (module docstring)")
     p.add_argument("--episodes", type=int, default=5)
     p.add_argument("--epsilon", type=float, default=0.0)
     p.add_argument("--temperature", type=float, default=0.0, help="Boltzmann in place of argmax")
     p.add_argument("--seed", type=int, default=12345)
     args = p.parse_args()
+    if args.loops:
+        return print_loops(args.run_dir, args.episodes, args.seed)
+    if len(args.run_dir) > 1:
+        p.error("one run_dir without --loops")
+    args.run_dir = args.run_dir[0]
     from warehouse_marl.agents import select_actions
 
     cfg, env, learner, step = load(args.run_dir)

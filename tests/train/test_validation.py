@@ -33,6 +33,7 @@ BAD = [
     (["reward.lam=1.5"], "reward.lam"),
     (["env.layout=nonsense"], "env"),
     (["env.n_agents=0"], "env.n_agents"),
+    (["env.obs_time=sometimes"], "env.obs_time"),
     (["train.device=gpu"], "train.device"),
     # the learner options beyond the paper
     (["algo.n_step=0"], "algo.n_step"),
