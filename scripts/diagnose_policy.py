@@ -13,7 +13,8 @@ gaps: the greedy choice is a near tie).
 whether it fell into an exact loop: the joint state (robots, shelves, requests and the whole
 observation, so with `env.obs_time` never) seen before in the episode, after which a deterministic
 policy in a deterministic simulator repeats the same cycle to the episode's end; with the step
-it closed, its period, and the steps since the last delivery when the episode ended.
+it closed, its period, and how many episodes end 100 or more steps after their last delivery
+(stalled: comparable with and without the step count).
 
     python scripts/diagnose_policy.py RUN_DIR [RUN_DIR ...] --loops --episodes 10
 """
@@ -50,6 +51,9 @@ def load(run_dir: Path):
     return cfg, env, learner, int(ckpt["step"])
 
 
+STALL = 100  # an episode "stalled": its last this many steps delivered nothing
+
+
 def loops(run_dir: Path, episodes: int, seed: int) -> list[tuple[int, int | None, int | None, int]]:
     """Per greedy episode: (deliveries, step the loop closed, its period, steps since the last
     delivery at the end); loop step and period None where no state repeated."""
@@ -77,12 +81,13 @@ def loops(run_dir: Path, episodes: int, seed: int) -> list[tuple[int, int | None
 
 
 def print_loops(run_dirs: list[Path], episodes: int, seed: int) -> None:
-    looped, free = [], []
+    looped, free, stalled = [], [], []
     for r in run_dirs:
         eps = loops(r, episodes, seed)
         print(f"{r}: {', '.join(str(e[0]) + ('L' if e[1] is not None else '') for e in eps)}")
-        for d, at, period, _ in eps:
+        for d, at, period, since in eps:
             (looped if at is not None else free).append((d, at, period))
+            stalled.append(since >= STALL)
     n = len(looped) + len(free)
 
     def mean(xs: list) -> float:
@@ -93,7 +98,8 @@ def print_loops(run_dirs: list[Path], episodes: int, seed: int) -> None:
         f"delivering {mean([x[0] for x in looped]):.2f} per episode (the loop closed at step "
         f"{mean([x[1] for x in looped]):.0f} on average; period 1 in "
         f"{sum(x[2] == 1 for x in looped)}); the other {len(free)} deliver "
-        f"{mean([x[0] for x in free]):.2f}; all {mean([x[0] for x in looped + free]):.2f}"
+        f"{mean([x[0] for x in free]):.2f}; all {mean([x[0] for x in looped + free]):.2f}; "
+        f"{sum(stalled)} ({sum(stalled) / n:.0%}) end {STALL}+ steps after their last delivery"
     )
 
 
