@@ -91,15 +91,20 @@ def print_loops(run_dirs: list[Path], episodes: int, seed: int) -> None:
     n = len(looped) + len(free)
 
     def mean(xs: list) -> float:
-        return sum(xs) / len(xs) if xs else float("nan")
+        return sum(xs) / len(xs)
 
+    line = f"{n} greedy episodes (L: an exact loop): {len(looped)} loop ({len(looped) / n:.0%})"
+    if looped:
+        line += (
+            f", delivering {mean([x[0] for x in looped]):.2f} per episode (the loop closed at "
+            f"step {mean([x[1] for x in looped]):.0f} on average; period 1 in "
+            f"{sum(x[2] == 1 for x in looped)})"
+        )
+    if free:
+        line += f"; the other {len(free)} deliver {mean([x[0] for x in free]):.2f}"
     print(
-        f"{n} greedy episodes (L: an exact loop): {len(looped)} loop ({len(looped) / n:.0%}), "
-        f"delivering {mean([x[0] for x in looped]):.2f} per episode (the loop closed at step "
-        f"{mean([x[1] for x in looped]):.0f} on average; period 1 in "
-        f"{sum(x[2] == 1 for x in looped)}); the other {len(free)} deliver "
-        f"{mean([x[0] for x in free]):.2f}; all {mean([x[0] for x in looped + free]):.2f}; "
-        f"{sum(stalled)} ({sum(stalled) / n:.0%}) end {STALL}+ steps after their last delivery"
+        f"{line}; all {mean([x[0] for x in looped + free]):.2f}; {sum(stalled)} "
+        f"({sum(stalled) / n:.0%}) end {STALL}+ steps after their last delivery"
     )
 
 
