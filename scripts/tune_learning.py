@@ -252,7 +252,7 @@ VARIANTS: dict[str, list[str]] = {
     # looking for requested shelves outside their 3x3 view): a 5x5 view (RWARE's sensor_range 2;
     # from the middle aisles it reaches the shelf columns on both sides), never tried on v3/v4
     # (r17's 7x7 view learnt far later); seeds 100-111 in two packs (100-108 paired with v4).
-    # Stopped at 60k for the session's time: not run yet
+    # Stopped at 60k, then at 320k (seeds 100-105, r28a / r28b) for the session's time
     "r28_sr2": [*V4, "env.sensor_range=2"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
