@@ -18,7 +18,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from warehouse_marl.agents import BatchedDQN, BatchedReplay
-from warehouse_marl.config import ConfigError, validate_run_config
+from warehouse_marl.config import ConfigError, cfg_value, validate_run_config
 from warehouse_marl.rewards import RewardModel, make_reward_model
 from warehouse_marl.sim import VecWarehouse, get_layout
 from warehouse_marl.train.packing import per_run, shared
@@ -60,7 +60,7 @@ def make_sim(env_cfg: DictConfig, n_envs: int, autoreset: bool = True) -> VecWar
         reward_type=env_cfg.reward_type,
         time_limit=env_cfg.time_limit,
         autoreset=autoreset,
-        obs_time=bool(env_cfg.get("obs_time", False)),  # absent from configs written before it
+        obs_time=bool(cfg_value(env_cfg, "obs_time")),  # None (off) in configs from before it
     )
 
 
