@@ -252,8 +252,14 @@ VARIANTS: dict[str, list[str]] = {
     # looking for requested shelves outside their 3x3 view): a 5x5 view (RWARE's sensor_range 2;
     # from the middle aisles it reaches the shelf columns on both sides), never tried on v3/v4
     # (r17's 7x7 view learnt far later); seeds 100-111 in two packs (100-108 paired with v4).
-    # Stopped at 60k, then at 320k (seeds 100-105, r28a / r28b) for the session's time
+    # Stopped at 60k, then at 320k (seeds 100-105) for the session's time; run to 1M in the next
+    # session on seeds 100-108 (r28a: 100-104, r28b: 105-108)
     "r28_sr2": [*V4, "env.sensor_range=2"],
+    # round 29: the sparse reward has to travel back along ~50-step routes, one target copy per
+    # n_step = 3 steps of it: a target copied every 500 env steps (250 updates, v3's rate per
+    # update) instead of 1,000 (500 updates since v4's train_freq 2); pack-wide, seeds 100-108
+    # (r29a: 100-104, r29b: 105-108), paired with v4
+    "r29_tu500": [*V4, "algo.target_update=500"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
