@@ -251,9 +251,8 @@ VARIANTS: dict[str, list[str]] = {
     # round 28: the other half of the loops (docs/learning.md 1.1: robots patrol fixed routes
     # looking for requested shelves outside their 3x3 view): a 5x5 view (RWARE's sensor_range 2;
     # from the middle aisles it reaches the shelf columns on both sides), never tried on v3/v4
-    # (r17's 7x7 view learnt far later); seeds 100-111 in two packs (100-108 paired with v4).
-    # Stopped at 60k, then at 320k (seeds 100-105) for the session's time; run to 1M in the next
-    # session on seeds 100-108 (r28a: 100-104, r28b: 105-108)
+    # (r17's 7x7 view learnt far later); seeds 100-108 (paired with v4) in two packs, r28a: 100-104,
+    # r28b: 105-108 (two earlier starts were stopped at 60k and 320k for time)
     "r28_sr2": [*V4, "env.sensor_range=2"],
     # round 29: the sparse reward has to travel back along ~50-step routes, one target copy per
     # n_step = 3 steps of it: a target copied every 500 env steps (250 updates, v3's rate per
