@@ -259,6 +259,11 @@ VARIANTS: dict[str, list[str]] = {
     # update) instead of 1,000 (500 updates since v4's train_freq 2); pack-wide, seeds 100-108
     # (r29a: 100-104, r29b: 105-108), paired with v4
     "r29_tu500": [*V4, "algo.target_update=500"],
+    # round 30: the loops are patrols for requested shelves outside the 3x3 view (docs/learning.md
+    # 1.1; a wider view, round 28, only made the input larger): every robot's row also gives the
+    # (x, y) of each requested shelf (env.obs_requests; 4 more features, pack-wide), seeds 100-108
+    # (r30a: 100-104, r30b: 105-108), paired with v4
+    "r30_req": [*V4, "env.obs_requests=true"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update

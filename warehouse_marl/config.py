@@ -32,6 +32,7 @@ class EnvConfig:
     reward_type: str = "individual"
     time_limit: str = "truncate"  # "truncate" bootstraps through the step limit; "done" is RWARE's
     obs_time: bool = False  # not RWARE's: rows end with the step count (Pardo et al. 2018)
+    obs_requests: bool = False  # not RWARE's: rows also give every requested shelf's (x, y)
 
 
 @dataclass

@@ -75,6 +75,11 @@ class VecWarehouse:
     reinforcement learning"), and a deterministic policy then never sees one state twice in an
     episode, so it cannot repeat a loop for the rest of it (docs/learning.md 1.1).
 
+    `obs_requests=True` (not RWARE's) appends, before the step count, the `(x, y)` of every
+    requested shelf, in request-queue order (a carried shelf is where its robot is): what a robot
+    is sent to fetch is otherwise visible only when it is inside its `(2r + 1)^2` window, and a
+    memoryless policy has to search for it (docs/learning.md 1.1).
+
     Time limits: reaching `max_steps` (or `max_inactivity_steps` steps without a delivery, as
     RWARE) is reported as `truncated` by default; `time_limit="done"` reports it as `terminated`.
 
@@ -100,6 +105,7 @@ class VecWarehouse:
         max_inactivity_steps: int | None = None,
         autoreset: bool = True,
         obs_time: bool = False,
+        obs_requests: bool = False,
     ) -> None:
         lay = self.layout = get_layout(layout)
         n_agents, n_envs, rq = _check_sizes(lay, n_agents, n_envs, request_queue_size)
@@ -124,7 +130,11 @@ class VecWarehouse:
         if self.obs_time and self.max_steps is None:
             raise ValueError("obs_time needs a step limit: max_steps must not be None")
         self.height, self.width, self.goals = lay.height, lay.width, lay.goals
-        self.obs_dim = obs_dim_for(self.sensor_range) + self.obs_time
+        self.obs_requests = bool(obs_requests)
+        rware_dim = obs_dim_for(self.sensor_range)
+        # where the requested shelves' x, y sit in a row (empty without obs_requests)
+        self.request_cols = slice(rware_dim, rware_dim + 2 * rq * self.obs_requests)
+        self.obs_dim = self.request_cols.stop + self.obs_time
 
         self._world = w = World(Grid(lay, self.sensor_range), n_envs, n_agents, lay.n_shelves, rq)
         # the public state arrays are the World's (written in place only, never rebound)
@@ -186,12 +196,20 @@ class VecWarehouse:
 
     def observe(self) -> np.ndarray:
         """RWARE's flattened observation (`msg_bits=0`, absolute coordinates), float32 [B, N, D];
-        with `obs_time`, each robot's row ends with its env's step count (0 .. max_steps)."""
+        with `obs_requests`, each robot's row goes on with the requested shelves' `x0, y0, x1,
+        ...`, and with `obs_time` it ends with its env's step count (0 .. max_steps)."""
         obs = self._kernel.observe()
-        if not self.obs_time:
+        if not (self.obs_requests or self.obs_time):
             return obs
-        t = np.broadcast_to(self.steps.astype(np.float32)[:, None, None], (*obs.shape[:2], 1))
-        return np.concatenate([obs, t], axis=-1)
+        B, N = obs.shape[:2]
+        parts = [obs]
+        if self.obs_requests:
+            rows = np.arange(B)[:, None]
+            xy = np.stack([self.shelf_x[rows, self.requests], self.shelf_y[rows, self.requests]], -1)
+            parts.append(np.broadcast_to(xy.reshape(B, 1, -1).astype(np.float32), (B, N, xy[0].size)))
+        if self.obs_time:
+            parts.append(np.broadcast_to(self.steps.astype(np.float32)[:, None, None], (B, N, 1)))
+        return np.concatenate(parts, axis=-1)
 
     def step(
         self, actions: np.ndarray

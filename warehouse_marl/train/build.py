@@ -61,6 +61,7 @@ def make_sim(env_cfg: DictConfig, n_envs: int, autoreset: bool = True) -> VecWar
         time_limit=env_cfg.time_limit,
         autoreset=autoreset,
         obs_time=bool(cfg_value(env_cfg, "obs_time")),  # None (off) in configs from before it
+        obs_requests=bool(cfg_value(env_cfg, "obs_requests")),
     )
 
 
@@ -94,10 +95,14 @@ def make_learner(
 
 
 def obs_scale(env: VecWarehouse) -> np.ndarray:
-    """Per-feature input scale putting RWARE's absolute x, y (features 0, 1) and, with
-    `env.obs_time`, the step count (the last feature) in [0, 1]; the rest are 0/1 flags."""
+    """Per-feature input scale putting RWARE's absolute x, y (features 0, 1), with
+    `env.obs_requests` the requested shelves' x, y, and with `env.obs_time` the step count (the
+    last feature) in [0, 1]; the rest are 0/1 flags."""
     scale = np.ones(env.obs_dim, np.float32)
-    scale[0], scale[1] = 1.0 / max(1, env.width - 1), 1.0 / max(1, env.height - 1)
+    sx, sy = 1.0 / max(1, env.width - 1), 1.0 / max(1, env.height - 1)
+    scale[0], scale[1] = sx, sy
+    if env.obs_requests:
+        scale[env.request_cols] = [sx, sy] * env.request_queue_size
     if env.obs_time:
         scale[-1] = 1.0 / env.max_steps
     return scale
