@@ -17,6 +17,10 @@ it closed, its period, and how many episodes end 100 or more steps after their l
 (stalled: comparable with and without the step count).
 
     python scripts/diagnose_policy.py RUN_DIR [RUN_DIR ...] --loops --episodes 10
+
+`--mean-of K` (with `--loops`) plays, for each run i, the argmax of the mean Q of runs i, i+1, ...,
+i+K-1 (cyclically in the order given): a post-hoc ensemble of runs trained apart, the test of
+whether averaging independent learners' Q-values breaks their loops (docs/learning.md 1.1).
 """
 
 from __future__ import annotations
@@ -54,10 +58,14 @@ def load(run_dir: Path):
 STALL = 100  # an episode "stalled": its last this many steps delivered nothing
 
 
-def loops(run_dir: Path, episodes: int, seed: int) -> list[tuple[int, int | None, int | None, int]]:
-    """Per greedy episode: (deliveries, step the loop closed, its period, steps since the last
-    delivery at the end); loop step and period None where no state repeated."""
-    cfg, env, learner, step = load(run_dir)
+def loops(
+    run_dirs: list[Path], episodes: int, seed: int
+) -> list[tuple[int, int | None, int | None, int]]:
+    """Per greedy episode of the argmax of the runs' mean Q (one run: its own greedy policy):
+    (deliveries, step the loop closed, its period, steps since the last delivery at the end);
+    loop step and period None where no state repeated."""
+    loaded = [load(r) for r in run_dirs]
+    env, learners = loaded[0][1], [x[2] for x in loaded]
     obs = env.reset(seed=[seed])
     out: list[tuple[int, int | None, int | None, int]] = []
     seen: dict[str, int] = {}
@@ -69,22 +77,26 @@ def loops(run_dir: Path, episodes: int, seed: int) -> list[tuple[int, int | None
         if closed is None and key in seen:
             closed = (t, t - seen[key])
         seen.setdefault(key, t)
-        act = learner.q_values(obs)[0].numpy().argmax(-1)[None]
+        q = [learner.q_values(obs)[0].numpy() for learner in learners]
+        act = (q[0] if len(q) == 1 else np.mean(q, axis=0)).argmax(-1)[None]
         obs, _, _, _, info = env.step(act)
         got = int(info["deliveries"][0].sum())
         d, since, t = d + got, 0 if got else since + 1, t + 1
         if info["done"][0]:
-            learner.end_episodes(info["done"])
+            for learner in learners:
+                learner.end_episodes(info["done"])
             out.append((d, *(closed or (None, None)), since))
             seen, t, d, since, closed = {}, 0, 0, 0, None
     return out
 
 
-def print_loops(run_dirs: list[Path], episodes: int, seed: int) -> None:
+def print_loops(run_dirs: list[Path], episodes: int, seed: int, mean_of: int = 1) -> None:
     looped, free, stalled = [], [], []
-    for r in run_dirs:
-        eps = loops(r, episodes, seed)
-        print(f"{r}: {', '.join(str(e[0]) + ('L' if e[1] is not None else '') for e in eps)}")
+    for i, r in enumerate(run_dirs):
+        group = [run_dirs[(i + j) % len(run_dirs)] for j in range(mean_of)]
+        eps = loops(group, episodes, seed)
+        name = " + ".join(map(str, group))
+        print(f"{name}: {', '.join(str(e[0]) + ('L' if e[1] is not None else '') for e in eps)}")
         for d, at, period, since in eps:
             (looped if at is not None else free).append((d, at, period))
             stalled.append(since >= STALL)
@@ -116,9 +128,14 @@ def main() -> None:
     p.add_argument("--epsilon", type=float, default=0.0)
     p.add_argument("--temperature", type=float, default=0.0, help="Boltzmann in place of argmax")
     p.add_argument("--seed", type=int, default=12345)
+    p.add_argument("--mean-of", type=int, default=1, help="--loops: argmax of K runs' mean Q")
     args = p.parse_args()
+    if not 1 <= args.mean_of <= len(args.run_dir):
+        p.error(f"--mean-of must be in 1..{len(args.run_dir)} (the runs given)")
     if args.loops:
-        return print_loops(args.run_dir, args.episodes, args.seed)
+        return print_loops(args.run_dir, args.episodes, args.seed, args.mean_of)
+    if args.mean_of > 1:
+        p.error("--mean-of needs --loops")
     if len(args.run_dir) > 1:
         p.error("one run_dir without --loops")
     args.run_dir = args.run_dir[0]

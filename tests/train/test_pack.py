@@ -37,6 +37,7 @@ OPTIONS = [
     "algo.temperature_anneal=0.5",
     "algo.greedy_every=3",  # every 3rd episode greedy: the flag must follow the episode index
     "env.obs_time=true",  # the step count in the observation (and in the replay)
+    "env.obs_requests=true",  # the requested shelves' (x, y) in the observation
 ]
 # DRQN on top: GRU states, sequence replay with burn-in (and the n-step returns inside windows)
 RECURRENT = [*OPTIONS, "algo.recurrent=true", "algo.seq_len=4", "algo.burn_in=2"]
