@@ -92,7 +92,7 @@ def loops(
 
 def print_loops(run_dirs: list[Path], episodes: int, seed: int, mean_of: int = 1) -> None:
     looped, free, stalled = [], [], []
-    for i, r in enumerate(run_dirs):
+    for i in range(len(run_dirs)):
         group = [run_dirs[(i + j) % len(run_dirs)] for j in range(mean_of)]
         eps = loops(group, episodes, seed)
         name = " + ".join(map(str, group))

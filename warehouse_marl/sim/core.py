@@ -204,11 +204,13 @@ class VecWarehouse:
         B, N = obs.shape[:2]
         parts = [obs]
         if self.obs_requests:
-            rows = np.arange(B)[:, None]
-            xy = np.stack([self.shelf_x[rows, self.requests], self.shelf_y[rows, self.requests]], -1)
-            parts.append(np.broadcast_to(xy.reshape(B, 1, -1).astype(np.float32), (B, N, xy[0].size)))
+            env = np.arange(B)[:, None]
+            x, y = self.shelf_x[env, self.requests], self.shelf_y[env, self.requests]  # [B, Rq]
+            xy = np.stack([x, y], -1).reshape(B, 1, -1).astype(np.float32)  # x0, y0, x1, ...
+            parts.append(np.broadcast_to(xy, (B, N, xy.shape[-1])))
         if self.obs_time:
-            parts.append(np.broadcast_to(self.steps.astype(np.float32)[:, None, None], (B, N, 1)))
+            t = self.steps.astype(np.float32)[:, None, None]
+            parts.append(np.broadcast_to(t, (B, N, 1)))
         return np.concatenate(parts, axis=-1)
 
     def step(
