@@ -34,7 +34,7 @@ BAD = [
     (["env.layout=nonsense"], "env"),
     (["env.n_agents=0"], "env.n_agents"),
     (["env.obs_time=sometimes"], "env.obs_time"),
-    (["env.obs_requests=2"], "env.obs_requests"),
+    (["env.obs_requests=sometimes"], "env.obs_requests"),
     (["train.device=gpu"], "train.device"),
     # the learner options beyond the paper
     (["algo.n_step=0"], "algo.n_step"),
