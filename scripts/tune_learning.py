@@ -267,7 +267,8 @@ VARIANTS: dict[str, list[str]] = {
     # round 31: the two v4-family variants level with v4 that moved different things, together:
     # round 25's 128x128 network (the highest floor: its lowest runs 10.1, 10.3) and round 29's
     # target every 500 env steps (the earliest learning); pack-wide, seeds 100-105 (r31a:
-    # 100-102, r31b: 103-105), paired with v4, r25_h128 and r29_tu500
+    # 100-102, r31b: 103-105), paired with v4, r25_h128 and r29_tu500; r31c (106-108) and r31d
+    # (109-111) were started at the end of that session and are to be resumed
     "r31_h128_tu500": [*V4, "algo.hidden=[128,128]", "algo.target_update=500"],
     # round 9: the other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
