@@ -78,7 +78,7 @@ def loops(
             closed = (t, t - seen[key])
         seen.setdefault(key, t)
         q = [learner.q_values(obs)[0].numpy() for learner in learners]
-        act = (q[0] if len(q) == 1 else np.mean(q, axis=0)).argmax(-1)[None]
+        act = np.mean(q, axis=0).argmax(-1)[None]  # the mean of one run's Q is that Q, exactly
         obs, _, _, _, info = env.step(act)
         got = int(info["deliveries"][0].sum())
         d, since, t = d + got, 0 if got else since + 1, t + 1
