@@ -61,15 +61,25 @@ FAST = [
 # v2 (eps_end 0.01, lr_anneal 1.0), so PRESET spells v1 out on top of it and every variant below
 # still names the runs it made. (r6e/r6_anneal ran after the switch, so it trained v2 itself: its
 # CSVs are byte-identical to r6b/r6_eps01_anneal's, trained in another pack.)
-# v2, v3 and v4 undone
-V1 = ["algo.eps_end=0.05", "algo.lr_anneal=0", "algo.temperature=0", "algo.train_freq=4"]
+# v5 (round 31: a 128x128 network, the target copied every 500 steps) undone, so that every
+# variant below built on an older preset still names the runs it made
+V5_UNDONE = ["algo.hidden=[64,64]", "algo.target_update=1000"]
+# v2, v3, v4 and v5 undone
+V1 = [
+    "algo.eps_end=0.05",
+    "algo.lr_anneal=0",
+    "algo.temperature=0",
+    "algo.train_freq=4",
+    *V5_UNDONE,
+]
 PRESET = ["algo=ddqn_plus", *TRAINED_ON, *V1]
 # the preset as shipped in rounds 6-16; v3 (round 16) added temperature 0.01 and v4 (round 21) an
 # update every 2 steps, both undone here so that every V2 variant still names the runs it made
-V2 = ["algo=ddqn_plus", *TRAINED_ON, "algo.temperature=0", "algo.train_freq=4"]
+V2 = ["algo=ddqn_plus", *TRAINED_ON, "algo.temperature=0", "algo.train_freq=4", *V5_UNDONE]
 # v3, the preset in rounds 17-22 (v4, round 21, updates every 2 steps), on the targets' reward
-V3 = ["algo=ddqn_plus", "reward=sparse", "algo.train_freq=4"]
-V4 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 21
+V3 = ["algo=ddqn_plus", "reward=sparse", "algo.train_freq=4", *V5_UNDONE]
+V4 = ["algo=ddqn_plus", "reward=sparse", *V5_UNDONE]  # the preset in rounds 21-31
+V5 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 31 (== r31_h128_tu500)
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [

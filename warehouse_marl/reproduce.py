@@ -4,7 +4,7 @@
     wmarl reproduce --demo       the same pipeline at demo scale (a few minutes)  -> results/demo
     wmarl reproduce --plus       the same grid with the tuned learners (algo=dqn_plus,ddqn_plus,
                                  docs/learning.md) and the dual tables re-chosen for them
-                                 (reward=sparse,dual_plus) -> results/paper-plus-v5, its report
+                                 (reward=sparse,dual_plus) -> results/paper-plus-v6, its report
                                  setting each claim's verdict beside the paper-faithful sweep's
     wmarl reproduce -- seed=5,6  extra Hydra overrides for the sweep
 
@@ -26,9 +26,10 @@ from pathlib import Path
 # the tuned grid's directory suffix: results/paper-plus holds v1 of the presets (eps_end 0.05, no
 # lr annealing), results/paper-plus-v2 v2 (no Boltzmann exploration; the runs' config.yaml record
 # every value), results/paper-plus-v3 v3 (an update every 4 steps, not 2), results/paper-plus-v4
-# v4 (conf/algo/dqn_plus.yaml now) with the shipped dual tables (reward=dual); v5 is v4 with the
-# dual tables re-chosen for it (reward=dual_plus)
-PLUS_NAME = "plus-v5"
+# v4 with the shipped dual tables (reward=dual); v5 is v4 with the dual tables re-chosen for it
+# (reward=dual_plus); v6 is v5 of the presets (conf/algo/dqn_plus.yaml now: v4 + a 128x128 network
+# + the target copied every 500 steps) with v4's dual_plus tables
+PLUS_NAME = "plus-v6"
 # what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
 PLUS_AXES = ("algo=dqn_plus,ddqn_plus", "reward=sparse,dual_plus")
 
