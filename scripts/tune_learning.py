@@ -278,8 +278,13 @@ VARIANTS: dict[str, list[str]] = {
     # round 25's 128x128 network (the highest floor: its lowest runs 10.1, 10.3) and round 29's
     # target every 500 env steps (the earliest learning); pack-wide, seeds 100-105 (r31a:
     # 100-102, r31b: 103-105), paired with v4, r25_h128 and r29_tu500; r31c (106-108) and r31d
-    # (109-111) were started at the end of that session and are to be resumed
+    # (109-111) were resumed in the next session; it became v5
     "r31_h128_tu500": [*V4, "algo.hidden=[128,128]", "algo.target_update=500"],
+    # round 32: the dual tables for v5 (issue: re-choose them for the preset), the shipped and
+    # the middle (dual_plus, chosen for v4) candidates only, the first guess having been last on
+    # v4; seeds 100-102 (r32a: shipped, r32b: middle), paired with r31_h128_tu500 (sparse)
+    "r32_dual_shipped": [*V5, "reward=dual"],
+    "r32_dual_middle": [*V5, *DUAL_MIDDLE],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
