@@ -23,12 +23,13 @@ import sys
 import time
 from pathlib import Path
 
-# the tuned grid's directory suffix: results/paper-plus holds v1 of the presets (eps_end 0.05, no
-# lr annealing), results/paper-plus-v2 v2 (no Boltzmann exploration; the runs' config.yaml record
-# every value), results/paper-plus-v3 v3 (an update every 4 steps, not 2), results/paper-plus-v4
-# v4 with the shipped dual tables (reward=dual); v5 is v4 with the dual tables re-chosen for it
-# (reward=dual_plus); v6 is v5 of the presets (conf/algo/dqn_plus.yaml now: v4 + a 128x128 network
-# + the target copied every 500 steps) with v4's dual_plus tables
+# the tuned grid's directory suffix, which counts grids, not preset versions: results/paper-plus
+# holds v1 of the presets (eps_end 0.05, no lr annealing), results/paper-plus-v2 v2 (no Boltzmann
+# exploration; the runs' config.yaml record every value), results/paper-plus-v3 v3 (an update every
+# 4 steps, not 2), results/paper-plus-v4 v4 with the shipped dual tables (reward=dual),
+# results/paper-plus-v5 v4 with the dual tables re-chosen for it (reward=dual_plus), and
+# results/paper-plus-v6 v5 (conf/algo/dqn_plus.yaml now: v4 + a 128x128 network + the target
+# copied every 500 steps) with the same dual_plus
 PLUS_NAME = "plus-v6"
 # what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
 PLUS_AXES = ("algo=dqn_plus,ddqn_plus", "reward=sparse,dual_plus")
