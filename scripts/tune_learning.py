@@ -76,9 +76,9 @@ PRESET = ["algo=ddqn_plus", *TRAINED_ON, *V1]
 # the preset as shipped in rounds 6-16; v3 (round 16) added temperature 0.01 and v4 (round 21) an
 # update every 2 steps, both undone here so that every V2 variant still names the runs it made
 V2 = ["algo=ddqn_plus", *TRAINED_ON, "algo.temperature=0", "algo.train_freq=4", *V5_UNDONE]
-# v3, the preset in rounds 17-22 (v4, round 21, updates every 2 steps), on the targets' reward
-V3 = ["algo=ddqn_plus", "reward=sparse", "algo.train_freq=4", *V5_UNDONE]
 V4 = ["algo=ddqn_plus", "reward=sparse", *V5_UNDONE]  # the preset in rounds 21-31
+# v3, the preset in rounds 17-22 (v4, round 21, updates every 2 steps), on the targets' reward
+V3 = [*V4, "algo.train_freq=4"]
 V5 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 31 (== r31_h128_tu500)
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
