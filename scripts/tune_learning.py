@@ -285,6 +285,11 @@ VARIANTS: dict[str, list[str]] = {
     # v4; seeds 100-102 (r32a: shipped, r32b: middle), paired with r31_h128_tu500 (sparse)
     "r32_dual_shipped": [*V5, "reward=dual"],
     "r32_dual_middle": [*V5, *DUAL_MIDDLE],
+    # round 33: the collapse target (keep >= 0.9; v5 misses it on seeds 102, 109 and on seed 3 /
+    # seed 4 of the reported grid with late drops): a replay memory 5x larger, so the last 10%
+    # still replays the states of earlier policies (Fedus et al. 2020: more capacity helps with
+    # n-step returns); seeds 100-105 (r33a: 100-102, r33b: 103-105), paired with r31_h128_tu500
+    "r33_buf500k": [*V5, "algo.buffer_size=500000"],
     # round 9: the other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
