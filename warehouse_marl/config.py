@@ -4,7 +4,8 @@ Every default lives here, once, with its source; a group's YAML file (`conf/<gro
 from its schema (`defaults: [/<group>_schema@_here_, _self_]`) and sets only what that preset
 changes. The reward group's schema lives with the reward models (`warehouse_marl.rewards.config`).
 Hydra refuses a typo'd key or a wrong type with its own message; `validate_run_config` refuses the
-rest (values out of range, `+key` additions) with one line naming the key.
+rest (values out of range, `+key` additions) with one line naming the key, and
+`check_bool_overrides` a bool key given anything but true / false (which OmegaConf would take).
 """
 
 from __future__ import annotations
@@ -361,8 +362,29 @@ def compose_config(overrides: list[str] | None = None):
     from hydra import compose, initialize_config_module
 
     register_configs()
+    overrides = list(overrides or [])
     with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
-        return compose(config_name="config", overrides=list(overrides or []))
+        cfg = compose(config_name="config", overrides=overrides)
+    check_bool_overrides(overrides, cfg)
+    return cfg
+
+
+def check_bool_overrides(overrides: list[str], cfg: Any) -> None:
+    """Refuse an override that sets a bool key to anything but true / false: OmegaConf takes any
+    integer (`env.obs_requests=2` would be true) and "yes" / "on" without a word."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from omegaconf import BooleanNode, DictConfig, OmegaConf
+
+    for o in OverridesParser.create().parse_overrides(overrides):
+        if o.is_sweep_override() or o.is_delete() or o.value() is None:
+            continue
+        key = o.key_or_group
+        parent_key, _, leaf = key.rpartition(".")
+        parent = OmegaConf.select(cfg, parent_key) if parent_key else cfg
+        if not isinstance(parent, DictConfig) or leaf not in parent:
+            continue
+        if isinstance(parent._get_node(leaf), BooleanNode) and not isinstance(o.value(), bool):
+            raise ConfigError(f"{key} = {o.get_value_element_as_str()}: must be true or false")
 
 
 def register_configs() -> None:

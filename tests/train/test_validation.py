@@ -74,12 +74,43 @@ def test_bad_train_input_is_one_line_naming_the_key(tmp_path, capsys, overrides,
 
 
 @pytest.mark.parametrize(
-    ("override", "key"), [("algo.lr=-1,0.1", "algo.lr"), ("+algo.lrr=0.1", "algo.lrr")]
+    ("override", "key"),
+    [
+        ("algo.lr=-1,0.1", "algo.lr"),
+        ("+algo.lrr=0.1", "algo.lrr"),
+    ],
 )
 def test_bad_sweep_input_is_refused_before_any_run(tmp_path, capsys, override, key):
     code = main(["sweep", override, "seed=0", f"results_dir={tmp_path}"])
     assert code == 2
     _one_error_line(capsys.readouterr().err, key)
+    assert list(tmp_path.iterdir()) == []
+
+
+# a bool key takes true / false only: OmegaConf alone would take `2` (or `on`) as true.
+# `--cfg job` checks, then prints the config(s) instead of training: a missed check fails fast
+@pytest.mark.parametrize(
+    ("command", "override", "key"),
+    [
+        ("train", "env.obs_requests=2", "env.obs_requests"),
+        ("train", "algo.dueling=on", "algo.dueling"),
+        ("train", "algo.double=0", "algo.double"),
+        ("sweep", "env.obs_requests=2", "env.obs_requests"),
+        ("sweep", "algo.dueling=false,1", "algo.dueling"),
+    ],
+)
+def test_bool_keys_take_true_or_false_only(tmp_path, capsys, command, override, key):
+    code = main([command, "--cfg", "job", override, "seed=0", f"results_dir={tmp_path}"])
+    assert code == 2
+    _one_error_line(capsys.readouterr().err, key)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_true_and_false_are_taken_for_bool_keys(tmp_path, capsys):
+    overrides = ["algo.dueling=TRUE", "env.obs_requests=false", f"results_dir={tmp_path}"]
+    assert main(["train", "--cfg", "job", *overrides]) == 0
+    out = capsys.readouterr().out
+    assert "dueling: true" in out and "obs_requests: false" in out
     assert list(tmp_path.iterdir()) == []
 
 

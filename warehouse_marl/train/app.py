@@ -16,7 +16,12 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from warehouse_marl.config import compose_config, config_warnings, register_configs
+from warehouse_marl.config import (
+    check_bool_overrides,
+    compose_config,
+    config_warnings,
+    register_configs,
+)
 from warehouse_marl.train.build import check_run_config
 from warehouse_marl.train.results import check_writable
 from warehouse_marl.train.sweep import (
@@ -54,7 +59,9 @@ def run_hydra(argv: list[str]) -> int:
 def _compose(overrides: list[str]) -> DictConfig:
     from hydra import compose
 
-    return compose(config_name="config", overrides=overrides)
+    cfg = compose(config_name="config", overrides=overrides)
+    check_bool_overrides(overrides, cfg)
+    return cfg
 
 
 def _job_overrides() -> list[str]:
