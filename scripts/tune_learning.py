@@ -282,7 +282,8 @@ VARIANTS: dict[str, list[str]] = {
     "r31_h128_tu500": [*V4, "algo.hidden=[128,128]", "algo.target_update=500"],
     # round 32: the dual tables for v5 (issue: re-choose them for the preset), the shipped and
     # the middle (dual_plus, chosen for v4) candidates only, the first guess having been last on
-    # v4; seeds 100-102 (r32a: shipped, r32b: middle), paired with r31_h128_tu500 (sparse)
+    # v4; seeds 100-102 (r32a: shipped, r32b: middle), paired with r31_h128_tu500 (sparse);
+    # seeds 103-105 in the next session (r32c: shipped, r32d: middle)
     "r32_dual_shipped": [*V5, "reward=dual"],
     "r32_dual_middle": [*V5, *DUAL_MIDDLE],
     # round 33: the collapse target (keep >= 0.9; v5 misses it on seeds 102, 109 and on seed 3 /
