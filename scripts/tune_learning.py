@@ -282,8 +282,7 @@ VARIANTS: dict[str, list[str]] = {
     "r31_h128_tu500": [*V4, "algo.hidden=[128,128]", "algo.target_update=500"],
     # round 32: the dual tables for v5 (issue: re-choose them for the preset), the shipped and
     # the middle (dual_plus, chosen for v4) candidates only, the first guess having been last on
-    # v4; seeds 100-102 (r32a: shipped, r32b: middle), paired with r31_h128_tu500 (sparse);
-    # seeds 103-105 in the next session (r32c: shipped, r32d: middle)
+    # v4; seeds 100-102 (r32a: shipped, r32b: middle), paired with r31_h128_tu500 (sparse)
     "r32_dual_shipped": [*V5, "reward=dual"],
     "r32_dual_middle": [*V5, *DUAL_MIDDLE],
     # round 33: the collapse target (keep >= 0.9; v5 misses it on seeds 102, 109 and on seed 3 /
@@ -291,6 +290,10 @@ VARIANTS: dict[str, list[str]] = {
     # still replays the states of earlier policies (Fedus et al. 2020: more capacity helps with
     # n-step returns); seeds 100-105 (r33a: 100-102, r33b: 103-105), paired with r31_h128_tu500
     "r33_buf500k": [*V5, "algo.buffer_size=500000"],
+    # round 34: round 33 was far worse (greedy 10.7 against 17.9, keep 2/6 against 5/6): the
+    # other way, half of v5's memory (50k steps, the last 100 episodes), seeds 100-105 (r34a:
+    # 100-102, r34b: 103-105), paired with r31_h128_tu500
+    "r34_buf50k": [*V5, "algo.buffer_size=50000"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
