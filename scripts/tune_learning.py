@@ -64,6 +64,8 @@ FAST = [
 # v5 (round 31: a 128x128 network, the target copied every 500 steps) undone, so that every
 # variant below built on an older preset still names the runs it made
 V5_UNDONE = ["algo.hidden=[64,64]", "algo.target_update=1000"]
+# v6 (round 34: a 50k replay memory) undone, for every variant built on v5 or older
+V6_UNDONE = ["algo.buffer_size=100000"]
 # v2, v3, v4 and v5 undone
 V1 = [
     "algo.eps_end=0.05",
@@ -71,15 +73,25 @@ V1 = [
     "algo.temperature=0",
     "algo.train_freq=4",
     *V5_UNDONE,
+    *V6_UNDONE,
 ]
 PRESET = ["algo=ddqn_plus", *TRAINED_ON, *V1]
 # the preset as shipped in rounds 6-16; v3 (round 16) added temperature 0.01 and v4 (round 21) an
 # update every 2 steps, both undone here so that every V2 variant still names the runs it made
-V2 = ["algo=ddqn_plus", *TRAINED_ON, "algo.temperature=0", "algo.train_freq=4", *V5_UNDONE]
-V4 = ["algo=ddqn_plus", "reward=sparse", *V5_UNDONE]  # the preset in rounds 21-31
+V2 = [
+    "algo=ddqn_plus",
+    *TRAINED_ON,
+    "algo.temperature=0",
+    "algo.train_freq=4",
+    *V5_UNDONE,
+    *V6_UNDONE,
+]
+V4 = ["algo=ddqn_plus", "reward=sparse", *V5_UNDONE, *V6_UNDONE]  # the preset in rounds 21-31
 # v3, the preset in rounds 17-22 (v4, round 21, updates every 2 steps), on the targets' reward
 V3 = [*V4, "algo.train_freq=4"]
-V5 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 31 (== r31_h128_tu500)
+# the preset in rounds 31-34 (== r31_h128_tu500)
+V5 = ["algo=ddqn_plus", "reward=sparse", *V6_UNDONE]
+V6 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 34 (== r34_buf50k)
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
@@ -165,6 +177,8 @@ VARIANTS: dict[str, list[str]] = {
         "reward=sparse",
         "algo.temperature=0",
         "algo.train_freq=4",
+        *V5_UNDONE,
+        *V6_UNDONE,
     ],
     # round 11: is the sparse reward's failure to get going (round 10) an exploration limit?
     "r11_sparse_f05": [*V2, "reward=sparse", "algo.eps_fraction=0.5"],
@@ -233,7 +247,7 @@ VARIANTS: dict[str, list[str]] = {
     "a4_no_al": [*V4, "algo.action_gap=0"],
     "a4_eps05": [*V4, "algo.eps_end=0.05"],
     "a4_no_temp": [*V4, "algo.temperature=0"],
-    "a4_dqn": ["algo=dqn_plus", "reward=sparse"],  # eq. 7 instead of eq. 8
+    "a4_dqn": ["algo=dqn_plus", "reward=sparse", *V5_UNDONE, *V6_UNDONE],  # eq. 7, not eq. 8
     "a4_no_nstep": [*V4, "algo.n_step=1"],
     "a4_no_dueling": [*V4, "algo.dueling=false"],
     "a4_no_share": [*V4, "algo.share_params=false", "algo.agent_id=false"],

@@ -30,7 +30,7 @@ from pathlib import Path
 # results/paper-plus-v5 v4 with the dual tables re-chosen for it (reward=dual_plus), and
 # results/paper-plus-v6 v5 (conf/algo/dqn_plus.yaml now: v4 + a 128x128 network + the target
 # copied every 500 steps) with the same dual_plus
-PLUS_NAME = "plus-v6"
+PLUS_NAME = "plus-v7"
 # what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
 PLUS_AXES = ("algo=dqn_plus,ddqn_plus", "reward=sparse,dual_plus")
 

@@ -11,6 +11,9 @@ hidden: [128, 128]       # v5, r31: twice dqn's 64 x 64; with target_update 500,
                          # 16.54 vs v4's 13.90 on seeds 100-108 (6/9 vs 5/9 >= 15), 16.77 on 100-111
 target_update: 500       # v5, r31: a hard target copy every 500 env steps (CleanRL dqn.py's
                          # target_network_frequency; 1000 in dqn)
+buffer_size: 50000       # v6, r34: the last 50k steps (100 episodes) in place of dqn's 100k;
+                         # sparse greedy 18.33 vs v5's 17.86, 6/6 vs 5/6 >= 15 and keep >= 0.9
+                         # (seeds 100-105); 500k (r33) was far worse (10.70)
 lr: 0.0003               # tuned (r2a: 3e-4 beat 1e-3 on 3 tuning seeds); paper Table 1 has 8e-4
 n_step: 3                # Rainbow's n = 3 (Hessel et al. 2018); n = 5 with LayerNorm was worse (r2b)
 dueling: true            # Wang et al. 2016 (the paper's ref. 11)
