@@ -27,9 +27,10 @@ from pathlib import Path
 # holds v1 of the presets (eps_end 0.05, no lr annealing), results/paper-plus-v2 v2 (no Boltzmann
 # exploration; the runs' config.yaml record every value), results/paper-plus-v3 v3 (an update every
 # 4 steps, not 2), results/paper-plus-v4 v4 with the shipped dual tables (reward=dual),
-# results/paper-plus-v5 v4 with the dual tables re-chosen for it (reward=dual_plus), and
-# results/paper-plus-v6 v5 (conf/algo/dqn_plus.yaml now: v4 + a 128x128 network + the target
-# copied every 500 steps) with the same dual_plus
+# results/paper-plus-v5 v4 with the dual tables re-chosen for it (reward=dual_plus),
+# results/paper-plus-v6 v5 (v4 + a 128x128 network + the target copied every 500 steps) with the
+# same dual_plus, and results/paper-plus-v7 v6 (conf/algo/dqn_plus.yaml now: v5 + a replay memory
+# of the last 50k steps)
 PLUS_NAME = "plus-v7"
 # what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
 PLUS_AXES = ("algo=dqn_plus,ddqn_plus", "reward=sparse,dual_plus")
