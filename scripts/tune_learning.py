@@ -89,9 +89,8 @@ V2 = [
 V4 = ["algo=ddqn_plus", "reward=sparse", *V5_UNDONE, *V6_UNDONE]  # the preset in rounds 21-31
 # v3, the preset in rounds 17-22 (v4, round 21, updates every 2 steps), on the targets' reward
 V3 = [*V4, "algo.train_freq=4"]
-# the preset in rounds 31-34 (== r31_h128_tu500)
+# the preset in rounds 31-34 (== r31_h128_tu500); v6, since round 34, is r34_buf50k
 V5 = ["algo=ddqn_plus", "reward=sparse", *V6_UNDONE]
-V6 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 34 (== r34_buf50k)
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [

@@ -359,12 +359,19 @@ def config_diff(old: Any, new: Any, ignore: tuple[str, ...] = ()) -> list[str]:
 def compose_config(overrides: list[str] | None = None):
     """The run config `wmarl train <overrides>` would use, composed outside a Hydra app
     (benchmarks, scripts, tests and `wmarl sweep`'s planning step)."""
-    from hydra import compose, initialize_config_module
+    from hydra import initialize_config_module
 
     register_configs()
-    overrides = list(overrides or [])
     with initialize_config_module("warehouse_marl.conf", version_base="1.3"):
-        cfg = compose(config_name="config", overrides=overrides)
+        return compose_checked(list(overrides or []))
+
+
+def compose_checked(overrides: list[str]):
+    """Hydra's `compose` of the run config inside an initialised Hydra, then
+    `check_bool_overrides` (the one composition `compose_config` and the Hydra app share)."""
+    from hydra import compose
+
+    cfg = compose(config_name="config", overrides=overrides)
     check_bool_overrides(overrides, cfg)
     return cfg
 

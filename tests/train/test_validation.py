@@ -74,11 +74,7 @@ def test_bad_train_input_is_one_line_naming_the_key(tmp_path, capsys, overrides,
 
 
 @pytest.mark.parametrize(
-    ("override", "key"),
-    [
-        ("algo.lr=-1,0.1", "algo.lr"),
-        ("+algo.lrr=0.1", "algo.lrr"),
-    ],
+    ("override", "key"), [("algo.lr=-1,0.1", "algo.lr"), ("+algo.lrr=0.1", "algo.lrr")]
 )
 def test_bad_sweep_input_is_refused_before_any_run(tmp_path, capsys, override, key):
     code = main(["sweep", override, "seed=0", f"results_dir={tmp_path}"])

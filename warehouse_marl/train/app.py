@@ -17,7 +17,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from warehouse_marl.config import (
-    check_bool_overrides,
+    compose_checked,
     compose_config,
     config_warnings,
     register_configs,
@@ -56,14 +56,6 @@ def run_hydra(argv: list[str]) -> int:
     return 0
 
 
-def _compose(overrides: list[str]) -> DictConfig:
-    from hydra import compose
-
-    cfg = compose(config_name="config", overrides=overrides)
-    check_bool_overrides(overrides, cfg)
-    return cfg
-
-
 def _job_overrides() -> list[str]:
     from hydra.core.hydra_config import HydraConfig
 
@@ -76,7 +68,7 @@ def _job_pack(cfg: DictConfig) -> list[DictConfig]:
     if cfg.sweep.plan is None:
         raise ValueError("pack= is set by wmarl sweep for its launcher jobs; use wmarl sweep")
     runs, swept = decode_plan(cfg.sweep.plan)
-    packs = plan_packs(_job_overrides(), runs, swept, int(cfg.sweep.pack_size), _compose)
+    packs = plan_packs(_job_overrides(), runs, swept, int(cfg.sweep.pack_size), compose_checked)
     if not 0 <= cfg.pack < len(packs):
         raise ValueError(f"pack={cfg.pack} does not exist: this sweep has {len(packs)} packs")
     return packs[cfg.pack]
@@ -88,7 +80,7 @@ def hydra_app(cfg: DictConfig) -> None:
 
     try:
         if cfg.pack is None:
-            name_run(cfg, _job_overrides(), set(), _compose)
+            name_run(cfg, _job_overrides(), set(), compose_checked)
             cfgs = [cfg]
         else:
             cfgs = _job_pack(cfg)
@@ -205,12 +197,12 @@ def sweep_argv(argv: list[str], default_grid: bool = True) -> tuple[list[str], l
         loader = GlobalHydra.instance().config_loader()
         plain = [o for o in overrides if not o.startswith(("hydra/", "hydra.", "+hydra"))]
         probe = split_cli_overrides(plain, {}, loader)[0]  # the overrides that are not axes
-        cfg = _compose(probe)
+        cfg = compose_checked(probe)
         grid = OmegaConf.to_container(cfg.sweep.grid, resolve=True) if default_grid else {}
         rest, grid = split_cli_overrides(overrides, grid, loader)
         base = [o for o in rest if not o.startswith(("hydra/", "hydra.", "+hydra", "-"))]
         runs, swept = sweep_runs(grid)
-        packs = plan_packs(base, runs, swept, int(cfg.sweep.pack_size), _compose)
+        packs = plan_packs(base, runs, swept, int(cfg.sweep.pack_size), compose_checked)
         for pack in packs:
             for c in pack:
                 check_run_config(c)
