@@ -91,6 +91,7 @@ V4 = ["algo=ddqn_plus", "reward=sparse", *V5_UNDONE, *V6_UNDONE]  # the preset i
 V3 = [*V4, "algo.train_freq=4"]
 # the preset in rounds 31-34 (== r31_h128_tu500); v6, since round 34, is r34_buf50k
 V5 = ["algo=ddqn_plus", "reward=sparse", *V6_UNDONE]
+V6 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 34 (== r34_buf50k)
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
@@ -307,6 +308,20 @@ VARIANTS: dict[str, list[str]] = {
     # other way, half of v5's memory (50k steps, the last 100 episodes), seeds 100-105 (r34a:
     # 100-102, r34b: 103-105), paired with r31_h128_tu500
     "r34_buf50k": [*V5, "algo.buffer_size=50000"],
+    # round 35: the grid-time target (<= 45 min; v6's grid ~68 min here, 70% of a step is the
+    # update): half the updates (an update every 4 env steps, v1-v3's setting) at v6's width,
+    # 0.65x the step's cost by the profile; seeds 100-105 (r35a), paired with r34_buf50k
+    "r35_tf4": [*V6, "algo.train_freq=4"],
+    # round 36: round 35 missed the rule fixed before it ran (greedy >= 15 and keep >= 0.9 in 6/6:
+    # 5/6 and 6/6, greedy 17.39 against v6's 18.33): half the updates with the target period
+    # kept at v6's 250 updates (1,000 env steps; r36_tf4_tu1000) or with twice the learning rate
+    # (r36_tf4_lr6e4); the same rule, seeds 100-105 (r36a, r36b), paired with r34_buf50k
+    "r36_tf4_tu1000": [*V6, "algo.train_freq=4", "algo.target_update=1000"],
+    "r36_tf4_lr6e4": [*V6, "algo.train_freq=4", "algo.lr=0.0006"],
+    # round 37: both missed (3/6 and 5/6 >= 15); the longer target period was the worse, so the
+    # shorter one, 250 env steps (62 updates; r37a, seeds 100-105, the same rule), and r35_tf4 on
+    # seeds 106-111 (r37b: whether its 5/6 was the seeds' luck; v5 ran them in r31c/r31d)
+    "r37_tf4_tu250": [*V6, "algo.train_freq=4", "algo.target_update=250"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
