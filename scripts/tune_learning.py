@@ -66,8 +66,12 @@ FAST = [
 V5_UNDONE = ["algo.hidden=[64,64]", "algo.target_update=1000"]
 # v6 (round 34: a 50k replay memory) undone, for every variant built on v5 or older
 V6_UNDONE = ["algo.buffer_size=100000"]
+# v7 (round 37: an update every 4 steps, the target copied every 250) undone, for every variant
+# built on v6 or older; first in each list, so that an older version's own value comes after it
+V7_UNDONE = ["algo.train_freq=2", "algo.target_update=500"]
 # v2, v3, v4 and v5 undone
 V1 = [
+    *V7_UNDONE,
     "algo.eps_end=0.05",
     "algo.lr_anneal=0",
     "algo.temperature=0",
@@ -80,18 +84,21 @@ PRESET = ["algo=ddqn_plus", *TRAINED_ON, *V1]
 # update every 2 steps, both undone here so that every V2 variant still names the runs it made
 V2 = [
     "algo=ddqn_plus",
+    *V7_UNDONE,
     *TRAINED_ON,
     "algo.temperature=0",
     "algo.train_freq=4",
     *V5_UNDONE,
     *V6_UNDONE,
 ]
-V4 = ["algo=ddqn_plus", "reward=sparse", *V5_UNDONE, *V6_UNDONE]  # the preset in rounds 21-31
+# the preset in rounds 21-31
+V4 = ["algo=ddqn_plus", "reward=sparse", *V7_UNDONE, *V5_UNDONE, *V6_UNDONE]
 # v3, the preset in rounds 17-22 (v4, round 21, updates every 2 steps), on the targets' reward
 V3 = [*V4, "algo.train_freq=4"]
 # the preset in rounds 31-34 (== r31_h128_tu500); v6, since round 34, is r34_buf50k
-V5 = ["algo=ddqn_plus", "reward=sparse", *V6_UNDONE]
-V6 = ["algo=ddqn_plus", "reward=sparse"]  # the preset since round 34 (== r34_buf50k)
+V5 = ["algo=ddqn_plus", "reward=sparse", *V7_UNDONE, *V6_UNDONE]
+# the preset in rounds 34-37 (== r34_buf50k); v7, since round 37, is r37_tf4_tu250 (V6 + its two)
+V6 = ["algo=ddqn_plus", "reward=sparse", *V7_UNDONE]
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
@@ -175,6 +182,7 @@ VARIANTS: dict[str, list[str]] = {
     "r10_v2dqn_sparse": [
         "algo=dqn_plus",
         "reward=sparse",
+        *V7_UNDONE,
         "algo.temperature=0",
         "algo.train_freq=4",
         *V5_UNDONE,
@@ -247,7 +255,8 @@ VARIANTS: dict[str, list[str]] = {
     "a4_no_al": [*V4, "algo.action_gap=0"],
     "a4_eps05": [*V4, "algo.eps_end=0.05"],
     "a4_no_temp": [*V4, "algo.temperature=0"],
-    "a4_dqn": ["algo=dqn_plus", "reward=sparse", *V5_UNDONE, *V6_UNDONE],  # eq. 7, not eq. 8
+    # eq. 7, not eq. 8
+    "a4_dqn": ["algo=dqn_plus", "reward=sparse", *V7_UNDONE, *V5_UNDONE, *V6_UNDONE],
     "a4_no_nstep": [*V4, "algo.n_step=1"],
     "a4_no_dueling": [*V4, "algo.dueling=false"],
     "a4_no_share": [*V4, "algo.share_params=false", "algo.agent_id=false"],

@@ -9,8 +9,8 @@ name: dqn_plus
 double: false
 hidden: [128, 128]       # v5, r31: twice dqn's 64 x 64; with target_update 500, sparse greedy
                          # 16.54 vs v4's 13.90 on seeds 100-108 (6/9 vs 5/9 >= 15), 16.77 on 100-111
-target_update: 500       # v5, r31: a hard target copy every 500 env steps (CleanRL dqn.py's
-                         # target_network_frequency; 1000 in dqn)
+target_update: 250       # v7, r37: a hard target copy every 250 env steps (62 updates; CleanRL
+                         # dqn.py's target_network_frequency; 1000 in dqn, 500 in v5-v6)
 buffer_size: 50000       # v6, r34: the last 50k steps (100 episodes) in place of dqn's 100k;
                          # sparse greedy 18.33 vs v5's 17.86, 6/6 vs 5/6 >= 15 and keep >= 0.9
                          # (seeds 100-105); 500k (r33) was far worse (10.70)
@@ -20,8 +20,10 @@ dueling: true            # Wang et al. 2016 (the paper's ref. 11)
 share_params: true       # one network per run, fed both robots' transitions (EPyMARL's RWARE setting)
 agent_id: true           # with share_params: which robot is acting (EPyMARL obs_agent_id)
 normalize_obs: true      # x, y in [0, 1] like every other feature
-train_freq: 2            # v4, r21: an update every 2 steps; 4 (CleanRL's Atari setting) in v1-v3,
-                         # 10 (the paper preset's) worse; sparse greedy 14.8 vs 9.9 (seeds 100-105)
+train_freq: 4            # v7, r37: an update every 4 steps (CleanRL's Atari setting; v1-v3 too),
+                         # with target_update 250: sparse greedy 19.74 vs v6's 18.33, 6/6 >= 15 and
+                         # keep >= 0.9 (seeds 100-105), 1.6-1.85x faster (the grid-time target);
+                         # every 2 steps in v4-v6 (r21: better than 4 at target_update 1000)
 loss: huber              # Mnih et al. 2015's error clipping
 eps_fraction: 0.2        # epsilon 1 -> eps_end over the first 200k of 1M steps
 eps_end: 0.01            # v2, r5: 0.01 beat 0.05 (greedy 11.8 vs 6.9 at 1M, seeds 100-102)
