@@ -69,7 +69,7 @@ V6_UNDONE = ["algo.buffer_size=100000"]
 # v7 (round 37: an update every 4 steps, the target copied every 250) undone, for every variant
 # built on v6 or older; first in each list, so that an older version's own value comes after it
 V7_UNDONE = ["algo.train_freq=2", "algo.target_update=500"]
-# v2, v3, v4 and v5 undone
+# v2 to v7 undone
 V1 = [
     *V7_UNDONE,
     "algo.eps_end=0.05",

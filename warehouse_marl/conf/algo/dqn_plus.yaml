@@ -22,7 +22,8 @@ agent_id: true           # with share_params: which robot is acting (EPyMARL obs
 normalize_obs: true      # x, y in [0, 1] like every other feature
 train_freq: 4            # v7, r37: an update every 4 steps (CleanRL's Atari setting; v1-v3 too),
                          # with target_update 250: sparse greedy 19.74 vs v6's 18.33, 6/6 >= 15 and
-                         # keep >= 0.9 (seeds 100-105), 1.6-1.85x faster (the grid-time target);
+                         # keep >= 0.9 (seeds 100-105); 1.69x v6's env-steps/s (wmarl bench
+                         # train --packs 10), for the grid-time target;
                          # every 2 steps in v4-v6 (r21: better than 4 at target_update 1000)
 loss: huber              # Mnih et al. 2015's error clipping
 eps_fraction: 0.2        # epsilon 1 -> eps_end over the first 200k of 1M steps
