@@ -99,6 +99,8 @@ V3 = [*V4, "algo.train_freq=4"]
 V5 = ["algo=ddqn_plus", "reward=sparse", *V7_UNDONE, *V6_UNDONE]
 # the preset in rounds 34-37 (== r34_buf50k); v7, since round 37, is r37_tf4_tu250 (V6 + its two)
 V6 = ["algo=ddqn_plus", "reward=sparse", *V7_UNDONE]
+# the preset since round 37 (== r37_tf4_tu250)
+V7 = ["algo=ddqn_plus", "reward=sparse"]
 DRQN = ["algo.recurrent=true", "algo.train_freq=16"]
 # candidate dual tables (reward.rm1 / rm2 shares of the task reward, per segment)
 DUAL_FIRST = [
@@ -331,6 +333,13 @@ VARIANTS: dict[str, list[str]] = {
     # shorter one, 250 env steps (62 updates; r37a, seeds 100-105, the same rule), and r35_tf4 on
     # seeds 106-111 (r37b: whether its 5/6 was the seeds' luck; v5 ran them in r31c/r31d)
     "r37_tf4_tu250": [*V6, "algo.train_freq=4", "algo.target_update=250"],
+    # round 38: the dual tables for v7 (issue: re-choose them for the preset), the shipped
+    # (r38_dual_shipped) and the middle (dual_plus, the incumbent, chosen for v4) tables, seeds
+    # 100-105, paired with r37_tf4_tu250 (sparse); the rule fixed before the runs: the shipped
+    # tables replace dual_plus only if higher on both greedy and training deliveries over the last
+    # 10%; and v7 (sparse) on seeds 106-111 (information only), packed beside them
+    "r38_dual_shipped": [*V7, "reward=dual"],
+    "r38_dual_middle": [*V7, "reward=dual_plus"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
