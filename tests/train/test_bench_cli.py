@@ -32,12 +32,23 @@ def test_bench_train_prints_reference_and_packs(run_cli):
         "--packs",
         "1,2",
         "--no-rware",
+        "--jobs",
+        "2",
         "env=paper-compact",
         "algo.batch_size=8",
     )
     assert p.returncode == 0, p.stderr
     assert "reference (CleanRL-style loop, our sim)" in p.stdout
     assert "wmarl pack of 2" in p.stdout and "projected paper grid" in p.stdout
+    # --jobs: the packs timed again, two processes at once, and the grid projected at that rate
+    assert "| wmarl 2 packs of 1 at once |" in p.stdout
+    assert "| wmarl 2 packs of 2 at once |" in p.stdout
+    assert "with 2 packs at once (--jobs 2)" in p.stdout
+
+
+def test_bench_train_refuses_jobs_below_one(run_cli):
+    p = run_cli("bench", "train", "--jobs", "0")
+    assert p.returncode == 2 and "--jobs must be >= 1, got 0" in p.stderr
 
 
 def test_bench_without_a_target_is_a_usage_error(run_cli):

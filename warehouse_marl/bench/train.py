@@ -4,14 +4,19 @@ Rows, all measured in this process on the same layout with the same hyperparamet
 - `reference`: the loop as CleanRL's dqn.py would write it for IQL: one env, one `nn.Sequential`
   and one Adam per robot, a numpy replay per robot, an update every `train_freq` steps;
 - `reference (rware)`: the same loop on the `rware` package's own env, as users run it today;
-- `pack of R`: `wmarl`'s trainer (`train_pack`) with R runs stepped together.
+- `pack of R`: `wmarl`'s trainer (`train_pack`) with R runs stepped together;
+- `J packs of R at once` (`--jobs J`): J such packs, one process each, started together, as
+  `wmarl sweep ... --jobs J` / `hydra.launcher.n_jobs=J` trains a grid: what the machine sustains
+  when the packs share its cores, caches and memory.
 Throughput is env-steps per second summed over runs, in steady state: updates run from the first
-timed step (learning_starts is set to the warm-up length), so the number holds for most of a run.
+timed step (learning_starts is set to the warm-up length). The replay holds only the warm-up's
+transitions; `--warmup` at `algo.buffer_size` times a full one.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import platform
 import statistics
 import tempfile
@@ -153,6 +158,33 @@ def pack_throughput(cfg_overrides: list[str], R: int, steps: int, warmup: int) -
     return R * (T - 1 - warmup) / (marks[T - 1] - marks[warmup])
 
 
+def _pack_job(barrier, queue, overrides: list[str], R: int, steps: int, warmup: int, threads: int):
+    """One of `--jobs` processes: start with the others, put this pack's env-steps/s."""
+    torch.set_num_threads(threads)
+    barrier.wait()
+    queue.put(pack_throughput(overrides, R, steps, warmup))
+
+
+def packs_at_once(
+    overrides: list[str], R: int, steps: int, warmup: int, jobs: int, threads: int
+) -> float:
+    """`jobs` packs of R trained at the same time, one process each: env-steps/s summed."""
+    if jobs == 1:
+        return pack_throughput(overrides, R, steps, warmup)
+    ctx = multiprocessing.get_context("spawn")  # a fresh interpreter per pack, as a launcher's
+    barrier, queue = ctx.Barrier(jobs), ctx.Queue()
+    args = (barrier, queue, overrides, R, steps, warmup, threads)
+    procs = [ctx.Process(target=_pack_job, args=args) for _ in range(jobs)]
+    for pr in procs:
+        pr.start()
+    rates = [queue.get() for _ in procs]
+    for pr in procs:
+        pr.join()
+        if pr.exitcode:
+            raise RuntimeError(f"a benchmark pack process exited with {pr.exitcode}")
+    return sum(rates)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="wmarl bench train", description=__doc__.split("\n")[0])
     p.add_argument("--packs", default="1,20", help="pack sizes to time (default 1,20)")
@@ -161,8 +193,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3, help="repeats; medians are printed")
     p.add_argument("--no-rware", action="store_true", help="skip the rware reference row")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core)")
+    p.add_argument(
+        "--jobs", type=int, default=1, help="also time this many packs at once (default 1: no)"
+    )
     p.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env=tiny algo.batch_size=64")
     args = p.parse_args(argv)
+    if args.jobs < 1:
+        p.error(f"--jobs must be >= 1, got {args.jobs}")
     torch.set_num_threads(args.threads)
     cfg = compose_config(args.overrides)
     packs = [int(x) for x in args.packs.split(",")]
@@ -190,6 +227,14 @@ def main(argv: list[str] | None = None) -> int:
                 med(lambda R=R: pack_throughput(args.overrides, R, args.steps, args.warmup)),
             )
         )
+    if args.jobs > 1:
+        for R in packs:
+            rate = med(
+                lambda R=R: packs_at_once(
+                    args.overrides, R, args.steps, args.warmup, args.jobs, args.threads
+                )
+            )
+            rows.append((f"wmarl {args.jobs} packs of {R} at once", rate))
     print(
         f"\n`wmarl bench train` on {cfg.env.name} ({cfg.env.n_agents} robots), "
         f"algo defaults (batch {cfg.algo.batch_size}, train_freq {cfg.algo.train_freq}), "
@@ -201,10 +246,17 @@ def main(argv: list[str] | None = None) -> int:
     for name, v in rows:
         print(f"| {name} | {v:,.0f} | {v / ref:.1f} |")
     grid_runs, grid_steps = 20, int(cfg.train.total_steps)
-    best = max(v for name, v in rows if name.startswith("wmarl"))
+    grid = grid_runs * grid_steps
+    best = max(v for name, v in rows if name.startswith("wmarl pack"))
     print(
-        f"\nprojected paper grid ({grid_runs} runs x {grid_steps:,} steps) at the best pack rate: "
-        f"{grid_runs * grid_steps / best / 60:.1f} min; at the reference rate: "
-        f"{grid_runs * grid_steps / ref / 3600:.1f} h"
+        f"\nprojected paper grid ({grid_runs} runs x {grid_steps:,} steps) at the best pack rate, "
+        f"one pack at a time: {grid / best / 60:.1f} min; at the reference rate: "
+        f"{grid / ref / 3600:.1f} h"
     )
+    if args.jobs > 1:
+        best_j = max(v for name, v in rows if " at once" in name)
+        print(
+            f"projected paper grid with {args.jobs} packs at once (--jobs {args.jobs}): "
+            f"{grid / best_j / 60:.1f} min"
+        )
     return 0
