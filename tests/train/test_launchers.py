@@ -42,11 +42,13 @@ CSVS = ("episodes.csv", "eval.csv")
 
 
 def sweep(results: Path, *launcher: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    # the timeout is a hang guard, not a speed check: beside two training packs the Ray sweep
+    # took over 240 s
     e = dict(os.environ, PYTHONHASHSEED="0", **(env or {}))
     return subprocess.run(
         [sys.executable, "-m", "warehouse_marl.cli", "sweep", *SWEEP, f"results_dir={results}",
          *launcher],
-        capture_output=True, text=True, env=e, timeout=240,
+        capture_output=True, text=True, env=e, timeout=600,
     )  # fmt: skip
 
 
