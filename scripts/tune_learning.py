@@ -340,6 +340,8 @@ VARIANTS: dict[str, list[str]] = {
     # 10%; and v7 (sparse) on seeds 106-111 (information only), packed beside them
     "r38_dual_shipped": [*V7, "reward=dual"],
     "r38_dual_middle": [*V7, "reward=dual_plus"],
+    # round 39: v6 (r34_buf50k) on seeds 106-111 (r39a, information only): v6 against v7 (r38's
+    # packs) on seeds that chose neither
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update

@@ -63,6 +63,6 @@ def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_pape
         for d in plus.iterdir()
         if (d / "summary.json").exists()
     }  # the tuned presets with the sparse reward and the dual tables re-chosen for them
-    assert cases == {(a, r) for a in ("dqn_plus", "ddqn_plus") for r in ("sparse", "dual_plus")}
+    assert cases == {(a, r) for a in ("dqn_plus", "ddqn_plus") for r in ("sparse", "dual")}
     report = (plus / "report.md").read_text()
     assert "demo" in report and plus.name in report  # both sweeps' verdicts, side by side
