@@ -6,8 +6,8 @@ Rows, all measured in this process on the same layout with the same hyperparamet
 - `reference (rware)`: the same loop on the `rware` package's own env, as users run it today;
 - `pack of R`: `wmarl`'s trainer (`train_pack`) with R runs stepped together;
 - `J packs of R at once` (`--jobs J`): J such packs, one process each, started together, as
-  `wmarl sweep ... --jobs J` / `hydra.launcher.n_jobs=J` trains a grid: what the machine sustains
-  when the packs share its cores, caches and memory.
+  `wmarl reproduce --jobs J` (`wmarl sweep ... hydra/launcher=joblib hydra.launcher.n_jobs=J`)
+  trains a grid: what the machine sustains when the packs share its cores, caches and memory.
 Throughput is env-steps per second summed over runs, in steady state: updates run from the first
 timed step (learning_starts is set to the warm-up length). The replay holds only the warm-up's
 transitions; `--warmup` at `algo.buffer_size` times a full one.
