@@ -342,6 +342,18 @@ VARIANTS: dict[str, list[str]] = {
     "r38_dual_middle": [*V7, "reward=dual_plus"],
     # round 39: v6 (r34_buf50k) on seeds 106-111 (r39a, information only): v6 against v7 (r38's
     # packs) on seeds that chose neither
+    # round 40: the grid-time target with v7 (49.2 min, results/paper-plus-v8): less arithmetic per
+    # update, a narrower network (0.68x and 0.64x v7's multiply-adds per forward pass); seeds
+    # 100-105 (r40a, r40b), paired with r37_tf4_tu250 (r37a); the rule fixed before the runs: a
+    # candidate replaces v7's [128, 128] only if greedy >= 15 and keep >= 0.9 in 6/6 seeds (v7:
+    # 6/6, 6/6), its mean greedy is within 1 of v7's (19.74), and it takes <= 0.9x v7's time per
+    # pack step, two packs at once as in a grid (measured before the runs, `python
+    # scripts/ab_pack_throughput.py`, packs of 10, 5 interleaved rounds, two processes, pooled
+    # medians: v7 2,368 env-steps/s, [128, 64] 2,704 (0.88x the time), [96, 96] 2,680 (0.88x);
+    # `wmarl bench train --jobs 2` with 3 repeats was too noisy to tell); the faster of two
+    # that pass; then seeds 106-111 before a reported grid
+    "r40_h128x64": [*V7, "algo.hidden=[128,64]"],
+    "r40_h96": [*V7, "algo.hidden=[96,96]"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
