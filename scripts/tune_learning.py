@@ -343,7 +343,7 @@ VARIANTS: dict[str, list[str]] = {
     # round 39: v6 (r34_buf50k) on seeds 106-111 (r39a, information only): v6 against v7 (r38's
     # packs) on seeds that chose neither
     # round 40: the grid-time target with v7 (49.2 min, results/paper-plus-v8): less arithmetic per
-    # update, a narrower network (0.68x and 0.64x v7's multiply-adds per forward pass); seeds
+    # update, a narrower network (0.68x and 0.63x v7's multiply-adds per forward pass); seeds
     # 100-105 (r40a, r40b), paired with r37_tf4_tu250 (r37a); the rule fixed before the runs: a
     # candidate replaces v7's [128, 128] only if greedy >= 15 and keep >= 0.9 in 6/6 seeds (v7:
     # 6/6, 6/6), its mean greedy is within 1 of v7's (19.74), and it takes <= 0.9x v7's time per
