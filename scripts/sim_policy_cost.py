@@ -22,10 +22,15 @@ def rate(kind: str, envs: int, steps: int, seed: int) -> tuple[float, float]:
     """(env-steps/s of env.step, deliveries per 500-step episode) for `kind` actions."""
     env = VecWarehouse("paper", 2, n_envs=envs)
     env.reset(seed=seed)
-    planner, rng = BFSPlanner(env, seed=seed), np.random.default_rng(seed)
+    rng = np.random.default_rng(seed)
+    act = (
+        BFSPlanner(env, seed=seed).act
+        if kind == "planner"
+        else lambda: rng.integers(0, 5, (envs, 2))
+    )
     spent, delivered = 0.0, 0
     for _ in range(steps):
-        a = planner.act() if kind == "planner" else rng.integers(0, 5, size=(envs, 2))
+        a = act()
         t0 = time.perf_counter()
         info = env.step(a)[4]
         spent += time.perf_counter() - t0
