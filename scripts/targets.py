@@ -18,6 +18,7 @@ import pandas as pd
 
 from warehouse_marl.train.eval_cli import episode_streams, score
 from warehouse_marl.train.policy import load_policy
+from warehouse_marl.train.results import atomic_write_text
 
 GREEDY_TARGET, KEEP_TARGET, SMOOTH = 15.0, 0.9, 50
 
@@ -51,6 +52,30 @@ def markdown(df: pd.DataFrame) -> list[str]:
     return [f"| {r} |" for r in rows]
 
 
+def by_case(df: pd.DataFrame) -> pd.DataFrame:
+    """Per case (the run name without its seed): the targets' counts on the targets' seeds 0-4
+    and, where the sweep has more, on all its seeds."""
+    parts = df.run.str.rsplit("-s", n=1)
+    d = df.assign(case=parts.str[0], seed=parts.str[1].astype(int))
+    rows = []
+    for case, g in d.groupby("case", sort=True):
+        sets = [("0-4", g[g.seed <= 4])]
+        if (g.seed > 4).any():
+            sets.append((f"all {len(g)}", g))
+        for label, h in sets:
+            rows.append(
+                {
+                    "case": case,
+                    "seeds": label,
+                    "greedy_mean": float(h.greedy.mean()),
+                    "greedy_ok": f"{int(h.greedy_ok.sum())}/{len(h)}",
+                    "keep_ok": f"{int(h.keep_ok.sum())}/{len(h)}",
+                    "train_last10_mean": float(h.train_last10.mean()),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("sweep", type=Path)
@@ -76,11 +101,15 @@ def main() -> None:
         f"greedy >= {GREEDY_TARGET:g}: {int(df.greedy_ok.sum())}/{len(df)} runs; "
         f"keep >= {KEEP_TARGET:.0%}: {int(df.keep_ok.sum())}/{len(df)} runs; median greedy "
         f"{df.greedy.median():.2f}, best {df.greedy.max():.2f}.",
+        "",
+        "By case (the targets are stated on seeds 0-4):",
+        "",
+        *markdown(by_case(df)),
     ]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:
-        args.out.write_text(text)
+        atomic_write_text(args.out, text)
 
 
 if __name__ == "__main__":

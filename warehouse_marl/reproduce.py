@@ -75,15 +75,35 @@ def write_baseline(sweep_dir: Path, layout: str, n_agents: int, max_steps: int) 
     return out
 
 
-def record_sweep(sweep_dir: Path, command: str, wall_s: float, hw: str, jobs: int) -> dict:
-    """Append this invocation to ``sweep.json`` (what `wmarl plot --report` reports)."""
+def done_runs(sweep_dir: Path) -> set[str]:
+    """The run directories under ``sweep_dir`` whose summary.json says done."""
+    from warehouse_marl.train.checkpoint import read_summary
+
+    if not sweep_dir.is_dir():
+        return set()
+    return {d.name for d in sweep_dir.iterdir() if read_summary(d).get("status") == "done"}
+
+
+def record_sweep(
+    sweep_dir: Path,
+    command: str,
+    wall_s: float,
+    hw: str,
+    jobs: int,
+    trained: int | None = None,
+    done_before: int | None = None,
+) -> dict:
+    """Append this invocation to ``sweep.json`` (what `wmarl plot --report` reports): with
+    ``trained`` (runs it finished) and ``done_before`` (runs done when it started), so that a
+    wall time of an invocation that trained part of the sweep says so."""
     from warehouse_marl.train.results import atomic_write_json
 
     path = sweep_dir / "sweep.json"
     rec = json.loads(path.read_text()) if path.is_file() else {}
-    rec.setdefault("invocations", []).append(
-        {"command": command, "wall_s": round(wall_s, 1), "hardware": hw, "jobs": jobs}
-    )
+    inv: dict = {"command": command, "wall_s": round(wall_s, 1), "hardware": hw, "jobs": jobs}
+    if trained is not None:
+        inv |= {"runs_trained": trained, "runs_done_before": done_before or 0}
+    rec.setdefault("invocations", []).append(inv)
     atomic_write_json(path, rec)
     return rec
 
@@ -123,12 +143,13 @@ def main(argv: list[str] | None = None) -> int:
     ]
     if args.jobs > 1:
         overrides += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}"]
+    sweep_dir = Path(args.results_dir) / name
+    before = done_runs(sweep_dir)
     t0 = time.perf_counter()
     code = sweep_main(overrides)
     if code:
         return code
     wall = time.perf_counter() - t0
-    sweep_dir = Path(args.results_dir) / name
     runs = sorted(d for d in sweep_dir.iterdir() if (d / "config.yaml").exists())
     if not runs:
         print(f"wmarl reproduce: no runs found under {sweep_dir}", file=sys.stderr)
@@ -137,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     base = write_baseline(sweep_dir, cfg.env.layout, int(cfg.env.n_agents), int(cfg.env.max_steps))
     print(f"baseline: BFS planner delivers {base['deliveries_per_episode']:.2f} pods per episode")
     command = "wmarl reproduce " + " ".join(argv if argv is not None else sys.argv[2:])
-    record_sweep(sweep_dir, command.strip(), wall, hardware(), args.jobs)
+    trained = len(done_runs(sweep_dir) - before)
+    record_sweep(sweep_dir, command.strip(), wall, hardware(), args.jobs, trained, len(before))
     from warehouse_marl.analysis import AnalysisError
     from warehouse_marl.analysis.report import analyse, write_report
 

@@ -103,6 +103,23 @@ def test_report_takes_command_wall_time_and_hardware_from_sweep_json(
     rec = json.loads((root / "sweep.json").read_text())
     assert [i["wall_s"] for i in rec["invocations"]] == [100.0, 20.5]
     text = _report(root)
+    assert "Runs trained per invocation" not in text  # not recorded: not claimed
+    record_sweep(root, "wmarl reproduce seed=5", 30.0, "cpu X, 2 cores", 2, 3, 4)
+    assert json.loads((root / "sweep.json").read_text())["invocations"][-1] == {
+        "command": "wmarl reproduce seed=5",
+        "wall_s": 30.0,
+        "hardware": "cpu X, 2 cores",
+        "jobs": 2,
+        "runs_trained": 3,
+        "runs_done_before": 4,
+    }
+    assert (
+        "- Runs trained per invocation: `wmarl reproduce seed=5` trained 3 run(s) in 30 s"
+        " (0 h 00 min 30 s), 4 done before it." in _report(root)
+    )
+    rec["invocations"] = rec["invocations"][:2]
+    (root / "sweep.json").write_text(json.dumps(rec))
+    text = _report(root)
     assert "- Command: `wmarl reproduce --jobs 2`; then `wmarl reproduce --jobs 2`." in text
     assert "- Hardware: cpu X, 2 cores." in text
     assert "- Wall time: 120 s (0 h 02 min 00 s) over 2 invocations." in text

@@ -45,6 +45,18 @@ def test_reproduce_runs_sweep_baseline_plots_and_report(tmp_path, small_override
     assert "## The paper's claims" in report
     assert (d / "summary.csv").exists()
     assert (d / "figures" / "fig16_task.png").exists()
+    inv = json.loads((d / "sweep.json").read_text())["invocations"]
+    assert (inv[0]["runs_trained"], inv[0]["runs_done_before"]) == (8, 0)
+    # the same command again trains nothing, and its record says so
+    again = run_cli(
+        "reproduce", "--demo", "--name", "r", "--results-dir", str(tmp_path), *small_overrides,
+        "train.total_steps=600", "seed=0,1", timeout=600,
+    )  # fmt: skip
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "nothing to train" in again.stdout
+    inv = json.loads((d / "sweep.json").read_text())["invocations"]
+    assert (inv[1]["runs_trained"], inv[1]["runs_done_before"]) == (0, 8)
+    assert "trained 0 run(s)" in (d / "report.md").read_text()
 
 
 def test_reproduce_plus_runs_the_tuned_presets_and_sets_verdicts_beside_the_paper_grid(

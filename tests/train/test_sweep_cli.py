@@ -30,10 +30,21 @@ def test_sweep_packs_runs_and_every_run_finishes(tmp_path, small_overrides, run_
     runs = sorted(d.name for d in (tmp_path / "sw").iterdir() if (d / "config.yaml").exists())
     assert runs == ["ddqn-sparse-s0", "ddqn-sparse-s1", "dqn-sparse-s0", "dqn-sparse-s1"]
     assert all(_done(tmp_path / "sw" / r) for r in runs)
-    # re-running the same sweep resumes: everything is already done, nothing is retrained
+    # re-running the same sweep finds every run done: nothing is packed, launched or retrained
+    logs = {r: (tmp_path / "sw" / r / "train.log").read_text() for r in runs}
     again = run_cli(*args)
     assert again.returncode == 0, again.stderr
-    assert again.stdout.count("already done") == 4
+    assert "4 runs, 4 done before (not retrained): 0 to train in 0 pack(s)" in again.stdout
+    assert "nothing to train" in again.stdout
+    assert "start " not in again.stdout
+    assert all((tmp_path / "sw" / r / "train.log").read_text() == logs[r] for r in runs)
+    # widening it (two more seeds) packs only the runs left: full packs of new runs
+    wider = [a if a != "seed=0,1" else "seed=0,1,2,3" for a in args]
+    plan = run_cli(*wider, "--cfg", "job")
+    assert plan.returncode == 0, plan.stderr
+    assert "8 runs, 4 done before (not retrained): 4 to train in 2 pack(s) of <= 3" in plan.stdout
+    packed = [ln.split(": ", 1)[1] for ln in plan.stdout.splitlines() if ln.startswith("# pack ")]
+    assert sorted(packed) == sorted(f"{a}-sparse-s{s}" for a in ("dqn", "ddqn") for s in (2, 3))
 
 
 def test_sweep_with_an_empty_axis_is_refused(tmp_path, run_cli):

@@ -108,6 +108,15 @@ def _record_lines(
     wall = wall_time_s if wall_time_s is not None else (sum(walls) if walls else None)
     times = f" over {len(walls)} invocations" if wall_time_s is None and len(walls) > 1 else ""
     out.append(f"- Wall time: {_duration(wall)}{times}.")
+    if wall_time_s is None:  # what each invocation trained, where sweep.json records it
+        parts = [
+            f"`{i.get('command', '?')}` trained {i['runs_trained']} run(s) in "
+            f"{_duration(float(i['wall_s']))}, {i.get('runs_done_before', 0)} done before it"
+            for i in inv
+            if isinstance(i.get("runs_trained"), int) and isinstance(i.get("wall_s"), int | float)
+        ]
+        if parts:
+            out.append("- Runs trained per invocation: " + "; ".join(parts) + ".")
     if jobs:
         out.append(f"- Packs trained in parallel: {', '.join(map(str, jobs))}.")
     if rec.get("source"):

@@ -3,9 +3,10 @@
 `wmarl train ...` composes and checks the run's config (one line naming the key and exit 2 on bad
 input, before anything is created), then runs the Hydra app: one run, a pack of one, named by
 `sweep.run_name`. `wmarl train -m ...` is a sweep over the given axes only.
-`wmarl sweep ...` plans the sweep (axes, names, packs: `train/sweep.py`), checks every run, then
-becomes a Hydra multirun over `pack=0..P-1`: every launcher job plans the same sweep again from its
-config (`sweep.grid`, `sweep.pack_size`) and trains pack number `pack`.
+`wmarl sweep ...` plans the sweep (axes, names, packs: `train/sweep.py`), checks every run, leaves
+out the runs already done (`run_status`: a finished run is never retrained, nor packed), then
+becomes a Hydra multirun over `pack=0..P-1` of the runs left: every launcher job decodes the same
+plan (`sweep.plan`, the runs left) and trains pack number `pack`. Nothing left: no launch.
 """
 
 from __future__ import annotations
@@ -23,12 +24,15 @@ from warehouse_marl.config import (
     register_configs,
 )
 from warehouse_marl.train.build import check_run_config
+from warehouse_marl.train.checkpoint import run_status
 from warehouse_marl.train.results import check_writable
 from warehouse_marl.train.sweep import (
+    cut_packs,
     decode_plan,
     encode_plan,
     name_run,
     plan_packs,
+    plan_runs,
     split_cli_overrides,
     sweep_runs,
 )
@@ -183,6 +187,9 @@ def sweep_main(argv: list[str], default_grid: bool = True) -> int:
             for cfg in pack:
                 print(f"# pack {p}: {cfg.run}\n{OmegaConf.to_yaml(cfg)}")
         return 0
+    if not packs:
+        print("wmarl sweep: every run is done: nothing to train")
+        return 0
     return run_hydra(hydra_argv)
 
 
@@ -202,17 +209,27 @@ def sweep_argv(argv: list[str], default_grid: bool = True) -> tuple[list[str], l
         rest, grid = split_cli_overrides(overrides, grid, loader)
         base = [o for o in rest if not o.startswith(("hydra/", "hydra.", "+hydra", "-"))]
         runs, swept = sweep_runs(grid)
-        packs = plan_packs(base, runs, swept, int(cfg.sweep.pack_size), compose_checked)
-        for pack in packs:
-            for c in pack:
-                check_run_config(c)
-    for w in {w for pack in packs for c in pack for w in config_warnings(c)}:
+        cfgs = plan_runs(base, runs, swept, compose_checked)
+        for c in cfgs:
+            check_run_config(c)
+    for w in {w for c in cfgs for w in config_warnings(c)}:
         print(f"wmarl: warning: {w}", file=sys.stderr)
-    for pack in packs:
-        for c in pack:
-            check_writable(Path(c.results_dir) / c.name / c.run)
-    n_runs = sum(len(p) for p in packs)
-    print(f"wmarl sweep: {n_runs} runs in {len(packs)} pack(s) of <= {cfg.sweep.pack_size}")
+    # refuses a directory holding another config before anything is launched
+    done = [run_status(c, Path(c.results_dir) / c.name / c.run) == "done" for c in cfgs]
+    left = [c for c, d in zip(cfgs, done, strict=True) if not d]
+    for c in left:
+        check_writable(Path(c.results_dir) / c.name / c.run)
+    runs = [r for r, d in zip(runs, done, strict=True) if not d]
+    packs = cut_packs(left, int(cfg.sweep.pack_size))
+    n_done, size = sum(done), cfg.sweep.pack_size
+    if not n_done:
+        print(f"wmarl sweep: {len(cfgs)} runs in {len(packs)} pack(s) of <= {size}")
+    else:
+        print(
+            f"wmarl sweep: {len(cfgs)} runs, {n_done} done before (not retrained): "
+            f"{len(left)} to train in {len(packs)} pack(s) of <= {size}"
+        )
+        print(f"  done: {', '.join(c.run for c, d in zip(cfgs, done, strict=True) if d)}")
     for i, pack in enumerate(packs):
         print(f"  pack {i}: {', '.join(c.run for c in pack)}")
     return [

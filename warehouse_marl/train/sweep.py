@@ -7,7 +7,10 @@ axis given on the command line replacing or adding one (`key=a,b`, `key=range(0,
 
 Packs: runs whose configs agree on every key of `packing.PACK_KEYS` can share one process; they
 are grouped in order of first appearance and cut into packs of `sweep.pack_size`. Each pack is one
-job of Hydra's launcher, so any launcher (basic, joblib, submitit, ray) runs it.
+job of Hydra's launcher, so any launcher (basic, joblib, submitit, ray) runs it. `wmarl sweep`
+leaves the runs already done out before cutting (`train/app.py`), so re-running a grid that is
+partly done, or widening one (more seeds), packs only the runs left to train: full packs, not
+packs padded with finished runs.
 
 Run names (`run_name`): `<algo>-<reward>[-<tag>...]-s<seed>`, one tag per swept axis (two or more
 values) whose value in this run differs from its preset's: `lr0.001` for `algo.lr=0.001`,
@@ -206,10 +209,11 @@ def sweep_runs(grid: Mapping[str, Sequence[Any]]) -> tuple[list[list[str]], set[
     return runs, swept
 
 
-def plan_packs(
-    base: list[str], runs: list[list[str]], swept: set[str], pack_size: int, compose: Compose
-) -> list[list[DictConfig]]:
-    """Every run composed (`base` + its overrides) and named, cut into packs."""
+def plan_runs(
+    base: list[str], runs: list[list[str]], swept: set[str], compose: Compose
+) -> list[DictConfig]:
+    """Every run composed (`base` + its overrides) and named, in order; refuses two runs that
+    would share a directory."""
     cfgs = []
     for run in runs:
         cfg = compose([*base, *run])
@@ -222,7 +226,19 @@ def plan_packs(
             a, b = " ".join(runs[by_dir[d]]), " ".join(runs[i])
             raise SweepError(f"runs [{a}] and [{b}] would share the directory {d}: set run=...")
         by_dir[d] = i
+    return cfgs
+
+
+def cut_packs(cfgs: list[DictConfig], pack_size: int) -> list[list[DictConfig]]:
+    """Composed runs cut into packs of runs that can share one process (`pack_signature`)."""
     return _cut([(pack_signature(c), c) for c in cfgs], pack_size)
+
+
+def plan_packs(
+    base: list[str], runs: list[list[str]], swept: set[str], pack_size: int, compose: Compose
+) -> list[list[DictConfig]]:
+    """Every run composed (`base` + its overrides) and named, cut into packs."""
+    return cut_packs(plan_runs(base, runs, swept, compose), pack_size)
 
 
 def encode_plan(runs: list[list[str]], swept: set[str]) -> str:
