@@ -11,6 +11,12 @@ Rows, all measured in this process on the same layout with the same hyperparamet
 Throughput is env-steps per second summed over runs, in steady state: updates run from the first
 timed step (learning_starts is set to the warm-up length). The replay holds only the warm-up's
 transitions; `--warmup` at `algo.buffer_size` times a full one.
+
+`--ab "OVERRIDES"` (repeatable) is an A/B of configs instead: the base config (the positional
+overrides) and each `--ab` variant (the base plus its overrides) timed as `--jobs` packs of the
+first `--packs` size at once, in `--rounds` interleaved rounds (the order rotated each round, so a
+host that drifts during the invocation costs every config alike), each variant's median printed
+as a ratio to the base's median.
 """
 
 from __future__ import annotations
@@ -185,6 +191,37 @@ def packs_at_once(
     return sum(rates)
 
 
+def ab_rounds(
+    configs: list[list[str]], R: int, steps: int, warmup: int, jobs: int, threads: int, rounds: int
+) -> list[list[float]]:
+    """`packs_at_once` for every config, `rounds` times, the order rotated each round: the rates
+    per config, in the order given."""
+    rates: list[list[float]] = [[] for _ in configs]
+    for i in range(rounds):
+        for k in [(i + j) % len(configs) for j in range(len(configs))]:
+            rates[k].append(packs_at_once(configs[k], R, steps, warmup, jobs, threads))
+            rate = rates[k][-1]
+            print(f"round {i + 1}/{rounds}: config {k}: {rate:,.0f} env-steps/s", flush=True)
+    return rates
+
+
+def _print_ab(args, cfg, names: list[str], rates: list[list[float]], R: int) -> None:
+    base = statistics.median(rates[0])
+    print(
+        f"\n`wmarl bench train --ab` on {cfg.env.name}: {args.jobs} pack(s) of {R} at once per "
+        f"timing, {args.steps:,} steps after {args.warmup:,}, torch threads {args.threads}, "
+        f"{platform.processor() or platform.machine()}, medians of {args.rounds} interleaved "
+        "rounds\n"
+    )
+    print("| config | env-steps/s (median; min-max) | x base | time x base |")
+    print("|---|---:|---:|---:|")
+    for name, r in zip(names, rates, strict=True):
+        m = statistics.median(r)
+        print(
+            f"| {name} | {m:,.0f} ({min(r):,.0f}-{max(r):,.0f}) | {m / base:.2f} | {base / m:.2f} |"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="wmarl bench train", description=__doc__.split("\n")[0])
     p.add_argument("--packs", default="1,20", help="pack sizes to time (default 1,20)")
@@ -196,13 +233,42 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--jobs", type=int, default=1, help="also time this many packs at once (default 1: no)"
     )
+    p.add_argument(
+        "--ab",
+        action="append",
+        default=[],
+        metavar="OVERRIDES",
+        help="a variant (quoted, space-separated overrides on top of the base) timed against the "
+        "base in interleaved rounds; repeatable",
+    )
+    p.add_argument("--rounds", type=int, default=5, help="--ab: interleaved rounds (default 5)")
     p.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env=tiny algo.batch_size=64")
     args = p.parse_args(argv)
     if args.jobs < 1:
         p.error(f"--jobs must be >= 1, got {args.jobs}")
+    if args.rounds < 1:
+        p.error(f"--rounds must be >= 1, got {args.rounds}")
     torch.set_num_threads(args.threads)
-    cfg = compose_config(args.overrides)
     packs = [int(x) for x in args.packs.split(",")]
+    configs = [list(args.overrides)] + [[*args.overrides, *v.split()] for v in args.ab]
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from warehouse_marl.train.app import error_line
+
+    for c in configs:  # every config composes before anything is timed
+        try:
+            compose_config(c)
+        except (ValueError, HydraException, OmegaConfBaseException) as e:
+            p.error(f"{' '.join(c) or 'the defaults'}: {error_line(e)}")
+    cfg = compose_config(args.overrides)
+    if args.ab:
+        names = ["base: " + (" ".join(args.overrides) or "defaults")] + args.ab
+        rates = ab_rounds(
+            configs, packs[0], args.steps, args.warmup, args.jobs, args.threads, args.rounds
+        )
+        _print_ab(args, cfg, names, rates, packs[0])
+        return 0
     rows: list[tuple[str, float]] = []
 
     def med(fn) -> float:
