@@ -354,6 +354,17 @@ VARIANTS: dict[str, list[str]] = {
     # that pass; then seeds 106-111 before a reported grid
     "r40_h128x64": [*V7, "algo.hidden=[128,64]"],
     "r40_h96": [*V7, "algo.hidden=[96,96]"],
+    # round 41: the grid-time target again (v7's grid 49.2 min on its host, 64.6 on a slower one,
+    # results/paper-plus-v10): fewer updates, one every 6 env steps in place of 4 (target copy
+    # still every 250 env steps: 42 updates per copy); its time measured before the runs, `wmarl
+    # bench train --ab "algo.train_freq=6" --packs 10 --jobs 2 --rounds 3 --steps 2000 --warmup
+    # 400 --no-rware algo=ddqn_plus`: 8,989 against 10,950 env-steps/s (0.82x the time; every 5
+    # steps 0.90x, every 8 0.66x, the invocation before); seeds 100-105 (r41a: 100-102, r41b:
+    # 103-105, one pack per core), paired with r37_tf4_tu250 (r37a); round 40's rule, fixed
+    # before the runs: it replaces v7's train_freq 4 only if greedy >= 15 and keep >= 0.9 in 6/6
+    # seeds, its mean greedy is within 1 of v7's 19.74, and <= 0.9x v7's time; then seeds 106-111
+    # before a reported grid
+    "r41_tf6": [*V7, "algo.train_freq=6"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
