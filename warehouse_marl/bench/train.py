@@ -256,12 +256,13 @@ def main(argv: list[str] | None = None) -> int:
 
     from warehouse_marl.train.app import error_line
 
+    composed = []
     for c in configs:  # every config composes before anything is timed
         try:
-            compose_config(c)
+            composed.append(compose_config(c))
         except (ValueError, HydraException, OmegaConfBaseException) as e:
             p.error(f"{' '.join(c) or 'the defaults'}: {error_line(e)}")
-    cfg = compose_config(args.overrides)
+    cfg = composed[0]
     if args.ab:
         names = ["base: " + (" ".join(args.overrides) or "defaults")] + args.ab
         rates = ab_rounds(

@@ -60,6 +60,11 @@ def run_hydra(argv: list[str]) -> int:
     return 0
 
 
+def _run_dir(cfg: DictConfig) -> Path:
+    """Where a composed, named run writes: ``results_dir/name/run``."""
+    return Path(cfg.results_dir) / cfg.name / cfg.run
+
+
 def _job_overrides() -> list[str]:
     from hydra.core.hydra_config import HydraConfig
 
@@ -90,7 +95,7 @@ def hydra_app(cfg: DictConfig) -> None:
             cfgs = _job_pack(cfg)
         for c in cfgs:
             check_run_config(c)
-        train_pack([RunSpec(c, Path(c.results_dir) / c.name / c.run) for c in cfgs])
+        train_pack([RunSpec(c, _run_dir(c)) for c in cfgs])
     except USER_ERRORS as e:
         print(f"wmarl: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
@@ -215,10 +220,10 @@ def sweep_argv(argv: list[str], default_grid: bool = True) -> tuple[list[str], l
     for w in {w for c in cfgs for w in config_warnings(c)}:
         print(f"wmarl: warning: {w}", file=sys.stderr)
     # refuses a directory holding another config before anything is launched
-    done = [run_status(c, Path(c.results_dir) / c.name / c.run) == "done" for c in cfgs]
+    done = [run_status(c, _run_dir(c)) == "done" for c in cfgs]
     left = [c for c, d in zip(cfgs, done, strict=True) if not d]
     for c in left:
-        check_writable(Path(c.results_dir) / c.name / c.run)
+        check_writable(_run_dir(c))
     runs = [r for r, d in zip(runs, done, strict=True) if not d]
     packs = cut_packs(left, int(cfg.sweep.pack_size))
     n_done, size = sum(done), cfg.sweep.pack_size
