@@ -6,6 +6,8 @@
 PYTHON ?= python3
 VENV   ?= .venv
 TORCH  ?= torch==2.13.0
+# pytest-xdist workers for `make test`: auto = one per core; `make test TEST_JOBS=0` for one process
+TEST_JOBS ?= auto
 PY     := $(VENV)/bin/python
 WMARL  := $(VENV)/bin/wmarl
 STAMP  := $(VENV)/.installed
@@ -30,7 +32,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check warehouse_marl tests scripts
 
 test: $(STAMP) lint
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n $(TEST_JOBS) --dist loadfile
 
 test-slow: $(STAMP)
 	$(VENV)/bin/pytest -q -m slow
