@@ -365,6 +365,22 @@ VARIANTS: dict[str, list[str]] = {
     # seeds, its mean greedy is within 1 of v7's 19.74, and <= 0.9x v7's time; then seeds 106-111
     # before a reported grid
     "r41_tf6": [*V7, "algo.train_freq=6"],
+    # round 42: the target period again (learning.md 3.3.9: at train_freq 4, 250 / 125 / 62 updates
+    # per copy gave greedy 14.94 / 17.39 / 19.74 on seeds 100-105, monotone): a copy every 125 env
+    # steps (31 updates), no extra arithmetic; seeds 100-111 at once (r42a: 100-105, r42b: 106-111,
+    # one pack per core), paired with v7 (r37a on 100-105, r38a/r38b on 106-111: 17.88 greedy,
+    # 10/12 >= 15, keep 11/12). The rule, fixed before the runs: it replaces v7's target_update
+    # 250 only if, over seeds 100-111, greedy >= 15 in more seeds than v7 (>= 11/12), keep >= 0.9
+    # in >= 11/12, and its mean greedy >= v7's 17.88; then the reported grid
+    "r42_tu125": [*V7, "algo.target_update=125"],
+    # round 43 (information only): round 38's two dual tables with dqn_plus (v7, DQN), which no
+    # round trained on the dual reward apart (round 38 chose the shipped tables with ddqn_plus,
+    # +3.6 greedy, and on the reported seeds ddqn_plus went the other way); seeds 100-105, one
+    # pack per table (r43a: shipped, r43b: dual_plus). Fixed before the runs: a lead of > 1 greedy
+    # deliveries for either table is reported as the per-learner choice to make before the next
+    # reported grid (no reported grid is rerun on it here)
+    "r43_dqn_dual_shipped": ["algo=dqn_plus", "reward=dual"],
+    "r43_dqn_dual_middle": ["algo=dqn_plus", "reward=dual_plus"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update
