@@ -381,6 +381,16 @@ VARIANTS: dict[str, list[str]] = {
     # reported grid (no reported grid is rerun on it here)
     "r43_dqn_dual_shipped": ["algo=dqn_plus", "reward=dual"],
     "r43_dqn_dual_middle": ["algo=dqn_plus", "reward=dual_plus"],
+    # round 44: evaluation by a Polyak average of the online weights (algo.eval_ema, beta 1e-4 per
+    # update: a window of ~10k updates, 40k env steps), against the greedy policy's late
+    # fluctuations (v10's eval curves move by up to 8 deliveries between 950k and 1M, where lr is
+    # under 5% of its start). Training acts and learns with the online weights, so its runs are
+    # v7's (r37a on 100-105, r38a/r38b on 106-111) evaluated another way; seeds 100-111 (r44a:
+    # 100-105, r44b: 106-111, one pack per core). The rule, fixed before the runs: it goes into
+    # the presets only if, over seeds 100-111, its greedy last 10% is >= 15 in more seeds than
+    # v7's (>= 11/12) and its mean >= v7's 17.88, and at 1M the paired 20-episode scores
+    # (scripts/eval_average.py) of the average are >= the online ones' in mean; then the grid
+    "r44_ema": [*V7, "algo.eval_ema=0.0001"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
     "v2_tau": [*V2, "algo.tau=0.005", "algo.target_update=4"],  # Polyak at every update

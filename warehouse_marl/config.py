@@ -69,6 +69,7 @@ class AlgoConfig:
     adam_eps: float = 1e-8  # torch's Adam default
     action_gap: float = 0.0  # advantage learning alpha (Bellemare et al. 2016); 0 = off
     lr_anneal: float = 0.0  # lr(t) = lr (1 - lr_anneal t / T); 1 = CleanRL ppo's anneal_lr; 0 = off
+    eval_ema: float = 0.0  # > 0: evaluation acts with a Polyak average of the weights; 0 = online
     recurrent: bool = False  # DRQN: the last hidden layer a GRU cell (EPyMARL's RNNAgent)
     seq_len: int = 16  # recurrent: trained rows per replayed sequence (batch_size sequences)
     burn_in: int = 8  # recurrent: rows before them that only warm the state (R2D2 burn-in)
@@ -222,6 +223,7 @@ def _check_algo(cfg: Any) -> None:
     _in_range(cfg, "algo.adam_eps", 0, math.inf, lo_open=True, hi_open=True)
     _in_range(cfg, "algo.action_gap", 0, 1)
     _in_range(cfg, "algo.lr_anneal", 0, 1)
+    _in_range(cfg, "algo.eval_ema", 0, 1)
     _int_at_least(cfg, "algo.seq_len", 1)
     _int_at_least(cfg, "algo.burn_in", 0)
     if cfg.algo.recurrent:

@@ -36,6 +36,7 @@ OPTIONS = [
     "algo.temperature=0.05",  # Boltzmann exploration: draws from the acting streams
     "algo.temperature_anneal=0.5",
     "algo.greedy_every=3",  # every 3rd episode greedy: the flag must follow the episode index
+    "algo.eval_ema=0.01",  # evaluation acts with averaged weights (kept in the checkpoint)
     "env.obs_time=true",  # the step count in the observation (and in the replay)
     "env.obs_requests=true",  # the requested shelves' (x, y) in the observation
 ]
@@ -49,7 +50,13 @@ CASES = pytest.mark.parametrize(
 @CASES
 def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_factory, options):
     # the target run's own per-run values, different from its pack mates'
-    own = ["algo.action_gap=0.5", "algo.temperature=0.2", "algo.greedy_every=2"] if options else []
+    own = [
+        "algo.action_gap=0.5",
+        "algo.temperature=0.2",
+        "algo.greedy_every=2",
+        "algo.eval_ema=0.05",
+    ]
+    own = own if options else []
     target = cfg_factory(
         "algo=ddqn",
         "reward=dual",
@@ -77,7 +84,7 @@ def test_a_run_trained_in_a_pack_equals_the_run_trained_alone(tmp_path, cfg_fact
             "seed=3",
             "name=pack",
             *options,
-            *(["algo.gamma=0.95", "algo.lr=0.001"] if options else []),
+            *(["algo.gamma=0.95", "algo.lr=0.001", "algo.eval_ema=0"] if options else []),
         ),
     ]
     train_pack([_spec(c) for c in pack])

@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 from omegaconf import OmegaConf
@@ -103,3 +104,25 @@ def test_a_file_that_is_not_a_policy_is_refused(tmp_path):
     (tmp_path / "policy.pt").write_bytes(b"\x00 not a torch file")
     with pytest.raises(PolicyError, match="unreadable"):
         load_policy(tmp_path)
+
+
+def test_eval_ema_changes_evaluation_and_policy_pt_but_not_training(cfg_factory):
+    over = ["algo=dqn", "reward=dual", "seed=4", "train.eval_episodes=2"]
+    plain = _spec(cfg_factory(*over, "name=plain"))
+    # a tiny beta keeps the average near the initial weights: a policy that earns nothing here,
+    # where the trained one earns the dual reward's first segments
+    avg = _spec(cfg_factory(*over, "name=avg", "algo.eval_ema=0.000001"))
+    train_pack([plain])
+    train_pack([avg])
+    read = lambda s, f: (s.run_dir / f).read_text()  # noqa: E731
+    assert read(plain, "episodes.csv") == read(avg, "episodes.csv")  # the same training
+    assert read(plain, "eval.csv") != read(avg, "eval.csv")  # evaluated with other weights
+    shaped = lambda s: pd.read_csv(s.run_dir / "eval.csv").shaped_return.abs().sum()  # noqa: E731
+    assert shaped(plain) > 0 and shaped(avg) == 0
+    ckpt = load_checkpoint(checkpoint_path(avg.run_dir))["learner"]
+    raw = torch.load(policy_path(avg.run_dir), weights_only=True)
+    assert torch.equal(raw["learner"]["online"], ckpt["average"])  # policy.pt: what eval acts with
+    assert not torch.equal(ckpt["average"], ckpt["online"])
+    plain_ckpt = load_checkpoint(checkpoint_path(plain.run_dir))["learner"]
+    assert torch.equal(ckpt["online"], plain_ckpt["online"])
+    assert plain_ckpt["average"] is None

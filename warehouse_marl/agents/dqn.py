@@ -307,6 +307,7 @@ class BatchedDQN:
         adam_eps: float = _ALGO.adam_eps,
         tau: float = _ALGO.tau,
         action_gap: float | Sequence[float] = _ALGO.action_gap,
+        eval_ema: float | Sequence[float] = _ALGO.eval_ema,
         share_params: bool = _ALGO.share_params,
         agent_id: bool = _ALGO.agent_id,
         dueling: bool = _ALGO.dueling,
@@ -372,6 +373,13 @@ class BatchedDQN:
             device=dev,
         )
         self.target = self.online.copy(requires_grad=False)
+        # algo.eval_ema: a Polyak average of each network's weights after every update
+        # (theta_bar <- theta_bar + beta (theta - theta_bar); Polyak & Juditsky 1992, for DQN
+        # Nikishin et al. 2018), which greedy evaluation acts with (`averaged`); training acts
+        # and learns with theta alone, so its numbers do not change
+        self.eval_ema = per_net(eval_ema, "eval_ema", torch.float32)
+        self.average = self.online.copy() if bool((self.eval_ema > 0).any()) else None
+        self._acting = self.online  # the networks q_values (and so act) reads
         # DRQN: the acting GRU state [K, M, H] of every robot (None: zeros, or feed-forward)
         self.recurrent = bool(recurrent)
         self.h: Tensor | None = None
@@ -409,10 +417,11 @@ class BatchedDQN:
         x = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
         x = self._with_id(x.reshape(self.R, self.N, self.obs_dim))
         x = x.reshape(self.K, -1, self.online.obs_dim)  # [R*N, 1, D], or [R, N, D] when shared
+        net = self._acting
         if not self.recurrent:
-            return self.online(x).reshape(self.R, self.N, self.n_actions)
-        h = self.online.zero_state(x.shape[1]) if self.h is None else self.h
-        q, self.h = self.online.step(x, h)
+            return net(x).reshape(self.R, self.N, self.n_actions)
+        h = net.zero_state(x.shape[1]) if self.h is None else self.h
+        q, self.h = net.step(x, h)
         return q.reshape(self.R, self.N, self.n_actions)
 
     @torch.no_grad()
@@ -432,6 +441,21 @@ class BatchedDQN:
             yield
         finally:
             self.h = saved
+
+    @contextlib.contextmanager
+    def averaged(self) -> Iterator[None]:
+        """Act with the averaged weights (``eval_ema``) inside the block, the online ones for
+        runs without an average; a no-op where no run keeps one."""
+        if self.average is None:
+            yield
+            return
+        off = self.eval_ema == 0
+        self.average.flat[off] = self.online.flat[off]
+        self._acting = self.average
+        try:
+            yield
+        finally:
+            self._acting = self.online
 
     def act(
         self,
@@ -552,6 +576,8 @@ class BatchedDQN:
             else:
                 norm = clip_rows_(grad, self.max_grad_norm)
             self.optim.step(grad, lr_scale)
+            if self.average is not None:  # eval_ema: theta_bar += beta (theta - theta_bar)
+                self.average.flat.lerp_(self.online.flat, self.eval_ema[:, None])
         return UpdateStats(loss.detach(), q_sa.detach().mean(1), norm)
 
     @torch.no_grad()
@@ -586,12 +612,21 @@ class BatchedDQN:
             "adam_v": take(self.optim.v),
             "adam_step": self.optim.t,
             "hidden": None if self.h is None else take(self.h),  # DRQN's acting states
+            "average": self._average_state(rows),  # eval_ema's weights, where kept
             "seeds": seeds,
             "n_agents": self.N,
             "share_params": self.share_params,
             "layer_sizes": self.online.layer_sizes,
             "net_options": self._net_options(),
         }
+
+    def _average_state(self, rows) -> Tensor | None:
+        """The averaged weights of ``rows`` (online ones for a run without an average); None
+        when none of them keeps one."""
+        if self.average is None or not bool((self.eval_ema[rows] > 0).any()):
+            return None
+        keep = (self.eval_ema[rows] > 0)[:, None]
+        return torch.where(keep, self.average.flat[rows], self.online.flat[rows]).cpu().clone()
 
     def _net_options(self) -> dict[str, bool]:
         return {
@@ -623,6 +658,10 @@ class BatchedDQN:
                 raise ValueError(f"{key}: shape {tuple(src.shape)} != {tuple(buf[rows].shape)}")
             buf[rows] = src.to(buf.device, buf.dtype)
         self.optim.t = int(state["adam_step"])
+        if self.average is not None:  # eval_ema: a state without an average starts it at theta
+            avg = state.get("average")
+            src = torch.as_tensor(state["online"] if avg is None else avg)
+            self.average.flat[rows] = src.to(self.device, self.average.flat.dtype)
         hidden = state.get("hidden")
         if hidden is not None:
             if self.h is None:

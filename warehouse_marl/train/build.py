@@ -79,6 +79,7 @@ def make_learner(
         lr=per_run(cfgs, "algo.lr", float),
         gamma=per_run(cfgs, "algo.gamma", float),
         action_gap=per_run(cfgs, "algo.action_gap", float),
+        eval_ema=per_run(cfgs, "algo.eval_ema", float),
         double=per_run(cfgs, "algo.double", bool),
         loss=str(shared(cfgs, "algo.loss")),
         max_grad_norm=per_run(cfgs, "algo.max_grad_norm", float),

@@ -300,7 +300,8 @@ def _evaluate(pack: Pack, runs: list[RunLog], sched: Schedule, step: int) -> Non
     if sched.eval_episodes <= 0:
         return
     seeds = [eval_point_seed(s.eval, step) for s in pack.seeds]
-    with pack.learner.fresh_state():  # DRQN: evaluation acts from its own GRU states
+    # DRQN: evaluation acts from its own GRU states; algo.eval_ema: with the averaged weights
+    with pack.learner.fresh_state(), pack.learner.averaged():
         res = evaluate(pack.learner, pack.eval_sim, pack.rewards, sched.eval_episodes, seeds)
     for run in runs:
         r = run.r

@@ -8,8 +8,10 @@ megabytes. Contents, plain data read with `weights_only=True` (train/safe_io.py)
     format: "wmarl-policy", version: 1
     run, step            the run's name and the env step of these weights
     config               the run's resolved config (YAML text)
-    learner              the run's online networks as `BatchedDQN.state_dict(runs=[r])` keys:
-                         online [nets_per_run, P], layer_sizes, n_agents, share_params, seeds
+    learner              the run's networks as `BatchedDQN.state_dict(runs=[r])` keys:
+                         online [nets_per_run, P], layer_sizes, n_agents, share_params, seeds;
+                         `online` holds the weights greedy evaluation acts with: the online
+                         ones, or with `algo.eval_ema` > 0 their average (last.pt keeps both)
     reward               the reward model's state of this run (its episode count m prices
                          evaluation episodes as training's evaluation does)
 
@@ -61,11 +63,17 @@ def save_policy(
             "run": str(cfg.run),
             "step": int(step),
             "config": OmegaConf.to_yaml(cfg, resolve=True),
-            "learner": {k: learner_state[k] for k in LEARNER_KEYS},
+            "learner": {k: learner_state[k] for k in LEARNER_KEYS} | acted_weights(learner_state),
             "reward": reward_state,
         },
     )
     return path
+
+
+def acted_weights(learner_state: dict) -> dict:
+    """`{"online": ...}` replaced by the averaged weights where the run keeps them (eval_ema)."""
+    avg = learner_state.get("average")
+    return {} if avg is None else {"online": avg}
 
 
 @dataclasses.dataclass
@@ -92,7 +100,7 @@ class PolicyFile:
         learner = make_learner([self.cfg] * copies, self.make_sim(1))
         state = learner.state_dict(runs=[0])  # a fresh run's buffers, then this policy's weights
         state.update(self.learner)
-        state["target"] = self.learner["online"]
+        state["target"] = state["average"] = self.learner["online"]
         try:
             for r in range(copies):
                 learner.load_state_dict(state, runs=[r])
