@@ -314,14 +314,22 @@ def schema_defaults() -> dict[str, Any]:
 
 
 def upgrade_config(cfg: Any) -> Any:
-    """A config written by an older version with its keys renamed to today's (`LEGACY_KEYS`)."""
-    from omegaconf import OmegaConf
+    """A config written by an older version in today's terms: keys renamed (`LEGACY_KEYS`), and
+    the `algo`, `env` and `train` keys added to the schema since filled with their defaults
+    (which keep the old behaviour: every option is added off)."""
+    from omegaconf import MISSING, OmegaConf
 
     c = OmegaConf.to_container(cfg, resolve=False)
     for old, new in LEGACY_KEYS.items():
         (og, ok), (ng, nk) = old.split(".", 1), new.split(".", 1)
         if ok in c.get(og, {}) and nk not in c.get(ng, {}):
             c[ng][nk] = c[og].pop(ok)
+    for group, schema in (("algo", AlgoConfig), ("env", EnvConfig), ("train", TrainConfig)):
+        if not isinstance(c.get(group), dict):
+            continue
+        for key, default in OmegaConf.to_container(OmegaConf.structured(schema)).items():
+            if key not in c[group] and default != MISSING:
+                c[group][key] = default
     return OmegaConf.create(c)
 
 
