@@ -3,30 +3,17 @@
 import numpy as np
 import torch
 
-from warehouse_marl.agents import BatchedDQN, BatchedReplay
+from warehouse_marl.agents import BatchedDQN
 
 
 def _learner(eval_ema) -> BatchedDQN:
     return BatchedDQN(3, 2, 6, 4, [5, 6, 7], hidden=(8,), eval_ema=eval_ema)
 
 
-def _replay() -> BatchedReplay:
-    rep = BatchedReplay(3, 16, 2, 6)
-    g = np.random.default_rng(0)
-    for _ in range(16):
-        rep.add(
-            g.integers(0, 5, (3, 2, 6)),
-            g.integers(0, 4, (3, 2)),
-            g.normal(size=(3, 2)),
-            g.integers(0, 5, (3, 2, 6)),
-            g.random(3) < 0.2,
-        )
-    return rep
-
-
-def test_the_average_follows_the_online_weights_update_by_update() -> None:
+def test_the_average_follows_the_online_weights_update_by_update(filled_replay) -> None:
     betas = [0.5, 0.0, 0.1]  # run 1 keeps no average
-    learner, rep = _learner(betas), _replay()
+    learner = _learner(betas)
+    rep = filled_replay(learner)
     rngs = [np.random.default_rng(r) for r in range(3)]
     # by hand: theta_bar_0 = theta_0, then theta_bar <- theta_bar + beta (theta - theta_bar)
     want = learner.online.flat.clone()
@@ -49,8 +36,9 @@ def test_the_average_follows_the_online_weights_update_by_update() -> None:
     torch.testing.assert_close(avg_q[0], learner.average(x)[:2, 0], rtol=0, atol=0)
 
 
-def test_training_is_the_same_with_and_without_the_average() -> None:
-    plain, averaged, rep = _learner(0.0), _learner(0.2), _replay()
+def test_training_is_the_same_with_and_without_the_average(filled_replay) -> None:
+    plain, averaged = _learner(0.0), _learner(0.2)
+    rep = filled_replay(plain)
     assert plain.average is None and plain.state_dict()["average"] is None
     rngs_a = [np.random.default_rng(r) for r in range(3)]
     rngs_b = [np.random.default_rng(r) for r in range(3)]
@@ -61,8 +49,9 @@ def test_training_is_the_same_with_and_without_the_average() -> None:
     assert torch.equal(plain.optim.m, averaged.optim.m)
 
 
-def test_the_average_is_saved_and_restored_per_run() -> None:
-    learner, rep = _learner([0.3, 0.0, 0.3]), _replay()
+def test_the_average_is_saved_and_restored_per_run(filled_replay) -> None:
+    learner = _learner([0.3, 0.0, 0.3])
+    rep = filled_replay(learner)
     rngs = [np.random.default_rng(r) for r in range(3)]
     for _ in range(3):
         learner.update(rep.sample(8, rngs))

@@ -11,27 +11,17 @@ def _learner(**kw: object) -> BatchedDQN:
     return BatchedDQN(3, 2, 6, 4, [5, 6, 7], hidden=(8,), **kw)  # type: ignore[arg-type]
 
 
-def _train(learner: BatchedDQN, steps: int = 5) -> None:
-    rep = BatchedReplay(learner.R, 16, learner.N, learner.obs_dim)
-    g = np.random.default_rng(0)
-    for _ in range(16):
-        rep.add(
-            g.integers(0, 5, (3, 2, 6)),
-            g.integers(0, 4, (3, 2)),
-            g.normal(size=(3, 2)),
-            g.integers(0, 5, (3, 2, 6)),
-            g.random(3) < 0.2,
-        )
+def _train(learner: BatchedDQN, rep: BatchedReplay, steps: int = 5) -> None:
     rngs = [np.random.default_rng(r) for r in range(learner.R)]
     for _ in range(steps):
         stats = learner.update(rep.sample(8, rngs))
     assert all(s.shape == (learner.K,) for s in stats)
 
 
-def test_sync_target_hard_polyak_and_per_run() -> None:
+def test_sync_target_hard_polyak_and_per_run(filled_replay) -> None:
     learner = _learner()
     assert torch.equal(learner.online.flat, learner.target.flat)
-    _train(learner)
+    _train(learner, filled_replay(learner))
     before = learner.target.flat.clone()
     learner.sync_target(runs=[1])
     rows = learner.run_rows([1])
@@ -59,7 +49,7 @@ def test_act_greedy_and_epsilon() -> None:
     assert shared.K == 3 and shared.q_values(obs).shape == (3, 2, 4)
 
 
-def test_per_run_options_and_validation() -> None:
+def test_per_run_options_and_validation(filled_replay) -> None:
     learner = _learner(
         double=[True, False, True],
         gamma=[0.9, 0.99, 0.5],
@@ -71,9 +61,9 @@ def test_per_run_options_and_validation() -> None:
     assert learner.double.tolist() == [True, True, False, False, True, True]
     assert learner.gamma[4].item() == pytest.approx(0.5)
     assert learner.optim.lr.tolist() == [1e-3] * 4 + [5e-4] * 2
-    _train(learner)
+    _train(learner, filled_replay(learner))
     unclipped = _learner(max_grad_norm=None)
-    _train(unclipped)
+    _train(unclipped, filled_replay(unclipped))
     with pytest.raises(ValueError):
         _learner(gamma=[0.9, 0.99])
     with pytest.raises(ValueError):
