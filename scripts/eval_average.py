@@ -1,10 +1,11 @@
 """Greedy deliveries of a run's averaged weights (algo.eval_ema) against its online ones, paired.
 
-    python scripts/eval_average.py results/tune/r44a/* [--episodes 20]
+    python scripts/eval_average.py results/tune/r44a/* [--episodes 20] [--figure OUT.png]
 
 Per run, the same `--episodes` episodes (`wmarl eval`'s scoring, seed 0) played by policy.pt (the
 weights evaluation acts with: the average) and by the online networks of checkpoints/last.pt.
 Training acts with the online ones, so the two columns are one training run evaluated two ways.
+--figure: one line per run from its online score to its average's, the target (15) dashed.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("runs", nargs="+", type=Path)
     p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--figure", type=Path, help="write the paired scores as a figure")
     args = p.parse_args()
     seeds, _ = episode_streams(0, args.episodes)
     print("| run | average | online | average - online |")
@@ -34,16 +36,40 @@ def main() -> None:
         online = load_checkpoint(checkpoint_path(run))["learner"]["online"]
         plain = dataclasses.replace(avg, learner={**avg.learner, "online": online})
         a, o = (float(score(x, seeds).deliveries.sum(axis=-1).mean()) for x in (avg, plain))
-        totals.append((a, o))
+        totals.append((a, o, run.name))
         print(f"| {run.name} | {a:.2f} | {o:.2f} | {a - o:+.2f} |")
     n = len(totals)
     if n:
-        ma, mo = sum(a for a, _ in totals) / n, sum(o for _, o in totals) / n
-        k_a, k_o = sum(a >= 15 for a, _ in totals), sum(o >= 15 for _, o in totals)
+        ma, mo = sum(t[0] for t in totals) / n, sum(t[1] for t in totals) / n
+        k_a, k_o = sum(t[0] >= 15 for t in totals), sum(t[1] >= 15 for t in totals)
         print(
             f"| mean ({n} runs; >= 15: {k_a}/{n} vs {k_o}/{n}) | {ma:.2f} | {mo:.2f} |"
             f" {ma - mo:+.2f} |"
         )
+
+    if args.figure and totals:
+        figure(totals, args.episodes, args.figure)
+
+
+def figure(totals: list[tuple[float, float, str]], episodes: int, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(4.5, 4))
+    for a, o, name in totals:
+        ax.plot([0, 1], [o, a], "-o", color="tab:green" if a >= o else "tab:red", alpha=0.7)
+        ax.annotate(name.rsplit("-s", 1)[-1], (1.02, a), fontsize=7, va="center")
+    ax.axhline(15, ls="--", color="grey", lw=1)
+    ax.set_xticks([0, 1], ["online weights", "averaged weights"])
+    ax.set_xlim(-0.2, 1.25)
+    ax.set_ylabel(f"greedy deliveries per episode ({episodes} episodes)")
+    ax.set_title("one training run, evaluated two ways", fontsize=10)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":
