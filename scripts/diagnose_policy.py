@@ -36,12 +36,20 @@ from omegaconf import OmegaConf
 ACTIONS = ("NOOP", "FORWARD", "LEFT", "RIGHT", "TOGGLE")
 
 
-def load(run_dir: Path):
-    """The run's policy.pt (or, for runs written before policy files, checkpoints/last.pt)."""
+def load(run_dir: Path, online: bool = False):
+    """The run's policy.pt (or, for runs written before policy files, checkpoints/last.pt).
+    `online`: the online weights of last.pt in place of policy.pt's (which, with algo.eval_ema,
+    are their average)."""
+    import dataclasses
+
+    from warehouse_marl.train.checkpoint import checkpoint_path, load_checkpoint
     from warehouse_marl.train.policy import load_policy, policy_path
 
     if policy_path(run_dir).exists():
         pol = load_policy(run_dir)
+        if online:
+            weights = load_checkpoint(checkpoint_path(run_dir))["learner"]["online"]
+            pol = dataclasses.replace(pol, learner={**pol.learner, "online": weights})
         return pol.cfg, pol.make_sim(1), pol.make_learner(1), pol.step
     from warehouse_marl.config import AlgoConfig
     from warehouse_marl.train.build import make_learner, make_sim
@@ -59,12 +67,12 @@ STALL = 100  # an episode "stalled": its last this many steps delivered nothing
 
 
 def loops(
-    run_dirs: list[Path], episodes: int, seed: int
+    run_dirs: list[Path], episodes: int, seed: int, online: bool = False
 ) -> list[tuple[int, int | None, int | None, int]]:
     """Per greedy episode of the argmax of the runs' mean Q (one run: its own greedy policy):
     (deliveries, step the loop closed, its period, steps since the last delivery at the end);
     loop step and period None where no state repeated."""
-    loaded = [load(r) for r in run_dirs]
+    loaded = [load(r, online) for r in run_dirs]
     env, learners = loaded[0][1], [x[2] for x in loaded]
     obs = env.reset(seed=[seed])
     out: list[tuple[int, int | None, int | None, int]] = []
@@ -90,11 +98,13 @@ def loops(
     return out
 
 
-def print_loops(run_dirs: list[Path], episodes: int, seed: int, mean_of: int = 1) -> None:
+def print_loops(
+    run_dirs: list[Path], episodes: int, seed: int, mean_of: int = 1, online: bool = False
+) -> None:
     looped, free, stalled = [], [], []
     for i in range(len(run_dirs)):
         group = [run_dirs[(i + j) % len(run_dirs)] for j in range(mean_of)]
-        eps = loops(group, episodes, seed)
+        eps = loops(group, episodes, seed, online)
         name = " + ".join(map(str, group))
         print(f"{name}: {', '.join(str(e[0]) + ('L' if e[1] is not None else '') for e in eps)}")
         for d, at, period, since in eps:
@@ -129,11 +139,12 @@ def main() -> None:
     p.add_argument("--temperature", type=float, default=0.0, help="Boltzmann in place of argmax")
     p.add_argument("--seed", type=int, default=12345)
     p.add_argument("--mean-of", type=int, default=1, help="--loops: argmax of K runs' mean Q")
+    p.add_argument("--online", action="store_true", help="last.pt's online weights (eval_ema)")
     args = p.parse_args()
     if not 1 <= args.mean_of <= len(args.run_dir):
         p.error(f"--mean-of must be in 1..{len(args.run_dir)} (the runs given)")
     if args.loops:
-        return print_loops(args.run_dir, args.episodes, args.seed, args.mean_of)
+        return print_loops(args.run_dir, args.episodes, args.seed, args.mean_of, args.online)
     if args.mean_of > 1:
         p.error("--mean-of needs --loops")
     if len(args.run_dir) > 1:
@@ -141,7 +152,7 @@ def main() -> None:
     args.run_dir = args.run_dir[0]
     from warehouse_marl.agents import select_actions
 
-    cfg, env, learner, step = load(args.run_dir)
+    cfg, env, learner, step = load(args.run_dir, args.online)
     N = env.n_agents
     rng = [np.random.default_rng(args.seed)]
     obs = env.reset(seed=[args.seed])
