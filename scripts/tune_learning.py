@@ -389,7 +389,8 @@ VARIANTS: dict[str, list[str]] = {
     # 100-105, r44b: 106-111, one pack per core). The rule, fixed before the runs: it goes into
     # the presets only if, over seeds 100-111, its greedy last 10% is >= 15 in more seeds than
     # v7's (>= 11/12) and its mean >= v7's 17.88, and at 1M the paired 20-episode scores
-    # (scripts/eval_average.py) of the average are >= the online ones' in mean; then the grid
+    # (scripts/eval_average.py) of the average are >= the online ones' in mean; then the grid.
+    # Passed (learning.md 3.3.10: 11/12, 18.36, +1.26); the grid not run yet
     "r44_ema": [*V7, "algo.eval_ema=0.0001"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
