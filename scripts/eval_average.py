@@ -58,9 +58,15 @@ def figure(totals: list[tuple[float, float, str]], episodes: int, out: Path) -> 
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(4.5, 4))
-    for a, o, name in totals:
+    for a, o, _ in totals:
         ax.plot([0, 1], [o, a], "-o", color="tab:green" if a >= o else "tab:red", alpha=0.7)
-        ax.annotate(name.rsplit("-s", 1)[-1], (1.02, a), fontsize=7, va="center")
+    span = max(max(t[0], t[1]) for t in totals) - min(min(t[0], t[1]) for t in totals)
+    gap, last = 0.025 * max(span, 1.0), -float("inf")  # labels spread apart where runs end close
+    for a, _, name in sorted(totals):
+        last = max(a, last + gap)
+        ax.annotate(
+            name.rsplit("-s", 1)[-1], (1.02, last), fontsize=7, va="center", annotation_clip=False
+        )
     ax.axhline(15, ls="--", color="grey", lw=1)
     ax.set_xticks([0, 1], ["online weights", "averaged weights"])
     ax.set_xlim(-0.2, 1.25)
