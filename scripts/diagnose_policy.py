@@ -31,7 +31,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 
 ACTIONS = ("NOOP", "FORWARD", "LEFT", "RIGHT", "TOGGLE")
 
@@ -40,22 +39,16 @@ def load(run_dir: Path, online: bool = False):
     """The run's policy.pt (or, for runs written before policy files, checkpoints/last.pt).
     `online`: the online weights of last.pt in place of policy.pt's (which, with algo.eval_ema,
     are their average)."""
-    import dataclasses
-
-    from warehouse_marl.train.checkpoint import checkpoint_path, load_checkpoint
+    from warehouse_marl.train.checkpoint import online_policy
     from warehouse_marl.train.policy import load_policy, policy_path
 
     if policy_path(run_dir).exists():
-        pol = load_policy(run_dir)
-        if online:
-            weights = load_checkpoint(checkpoint_path(run_dir))["learner"]["online"]
-            pol = dataclasses.replace(pol, learner={**pol.learner, "online": weights})
+        pol = online_policy(run_dir) if online else load_policy(run_dir)
         return pol.cfg, pol.make_sim(1), pol.make_learner(1), pol.step
-    from warehouse_marl.config import AlgoConfig
+    from warehouse_marl.config import load_run_config
     from warehouse_marl.train.build import make_learner, make_sim
 
-    cfg = OmegaConf.load(run_dir / "config.yaml")
-    cfg.algo = OmegaConf.merge(OmegaConf.structured(AlgoConfig), cfg.algo)  # keys added since
+    cfg = load_run_config(run_dir / "config.yaml")  # with the keys added since, at their defaults
     ckpt = torch.load(run_dir / "checkpoints" / "last.pt", map_location="cpu", weights_only=False)
     env = make_sim(cfg.env, 1)
     learner = make_learner([cfg], env, torch.device("cpu"))

@@ -11,10 +11,9 @@ Training acts with the online ones, so the two columns are one training run eval
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from pathlib import Path
 
-from warehouse_marl.train.checkpoint import checkpoint_path, load_checkpoint
+from warehouse_marl.train.checkpoint import checkpoint_path, online_policy
 from warehouse_marl.train.eval_cli import episode_streams, score
 from warehouse_marl.train.policy import load_policy
 
@@ -32,10 +31,8 @@ def main() -> None:
     for run in args.runs:
         if not checkpoint_path(run).exists():
             continue
-        avg = load_policy(run)
-        online = load_checkpoint(checkpoint_path(run))["learner"]["online"]
-        plain = dataclasses.replace(avg, learner={**avg.learner, "online": online})
-        a, o = (float(score(x, seeds).deliveries.sum(axis=-1).mean()) for x in (avg, plain))
+        pair = (load_policy(run), online_policy(run))
+        a, o = (float(score(x, seeds).deliveries.sum(axis=-1).mean()) for x in pair)
         totals.append((a, o, run.name))
         print(f"| {run.name} | {a:.2f} | {o:.2f} | {a - o:+.2f} |")
     n = len(totals)

@@ -303,14 +303,18 @@ def flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix[:-1]: tree}
 
 
-def schema_defaults() -> dict[str, Any]:
+def schema_tree() -> dict[str, dict[str, Any]]:
+    """Every schema group's defaults as plain containers (MISSING values as "???")."""
     from omegaconf import OmegaConf
 
     from warehouse_marl.rewards.config import RewardConfig
 
     groups = {"algo": AlgoConfig, "env": EnvConfig, "train": TrainConfig, "reward": RewardConfig}
-    tree = {g: OmegaConf.to_container(OmegaConf.structured(s)) for g, s in groups.items()}
-    return flatten(tree)
+    return {g: OmegaConf.to_container(OmegaConf.structured(s)) for g, s in groups.items()}
+
+
+def schema_defaults() -> dict[str, Any]:
+    return flatten(schema_tree())
 
 
 def upgrade_config(cfg: Any) -> Any:
@@ -324,10 +328,11 @@ def upgrade_config(cfg: Any) -> Any:
         (og, ok), (ng, nk) = old.split(".", 1), new.split(".", 1)
         if ok in c.get(og, {}) and nk not in c.get(ng, {}):
             c[ng][nk] = c[og].pop(ok)
-    for group, schema in (("algo", AlgoConfig), ("env", EnvConfig), ("train", TrainConfig)):
+    defaults = schema_tree()
+    for group in ("algo", "env", "train"):
         if not isinstance(c.get(group), dict):
             continue
-        for key, default in OmegaConf.to_container(OmegaConf.structured(schema)).items():
+        for key, default in defaults[group].items():
             if key not in c[group] and default != MISSING:
                 c[group][key] = default
     return OmegaConf.create(c)

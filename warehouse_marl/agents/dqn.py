@@ -378,6 +378,7 @@ class BatchedDQN:
         # Nikishin et al. 2018), which greedy evaluation acts with (`averaged`); training acts
         # and learns with theta alone, so its numbers do not change
         self.eval_ema = per_net(eval_ema, "eval_ema", torch.float32)
+        self._ema_col = self.eval_ema[:, None]
         self.average = self.online.copy() if bool((self.eval_ema > 0).any()) else None
         self._acting = self.online  # the networks q_values (and so act) reads
         # DRQN: the acting GRU state [K, M, H] of every robot (None: zeros, or feed-forward)
@@ -449,8 +450,7 @@ class BatchedDQN:
         if self.average is None:
             yield
             return
-        off = self.eval_ema == 0
-        self.average.flat[off] = self.online.flat[off]
+        self._sync_unaveraged()
         self._acting = self.average
         try:
             yield
@@ -577,7 +577,7 @@ class BatchedDQN:
                 norm = clip_rows_(grad, self.max_grad_norm)
             self.optim.step(grad, lr_scale)
             if self.average is not None:  # eval_ema: theta_bar += beta (theta - theta_bar)
-                self.average.flat.lerp_(self.online.flat, self.eval_ema[:, None])
+                self.average.flat.lerp_(self.online.flat, self._ema_col)
         return UpdateStats(loss.detach(), q_sa.detach().mean(1), norm)
 
     @torch.no_grad()
@@ -620,13 +620,19 @@ class BatchedDQN:
             "net_options": self._net_options(),
         }
 
+    def _sync_unaveraged(self) -> None:
+        """The rows of runs without an average (``eval_ema`` 0) set to their online weights, so
+        that ``average`` holds what every run's evaluation acts with."""
+        off = self.eval_ema == 0
+        self.average.flat[off] = self.online.flat[off]
+
     def _average_state(self, rows) -> Tensor | None:
-        """The averaged weights of ``rows`` (online ones for a run without an average); None
-        when none of them keeps one."""
+        """The weights evaluation acts with for ``rows``; None when none of them keeps an
+        average."""
         if self.average is None or not bool((self.eval_ema[rows] > 0).any()):
             return None
-        keep = (self.eval_ema[rows] > 0)[:, None]
-        return torch.where(keep, self.average.flat[rows], self.online.flat[rows]).cpu().clone()
+        self._sync_unaveraged()
+        return self.average.flat[rows].detach().cpu().clone()
 
     def _net_options(self) -> dict[str, bool]:
         return {

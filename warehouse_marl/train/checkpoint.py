@@ -9,6 +9,7 @@ through `load_checkpoint`. Checkpoints are plain data read with `weights_only=Tr
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,7 @@ from warehouse_marl.config import config_diff, load_run_config
 from warehouse_marl.train import safe_io
 from warehouse_marl.train.bookkeeping import Counters, RunLog
 from warehouse_marl.train.build import Pack
-from warehouse_marl.train.policy import save_policy
+from warehouse_marl.train.policy import PolicyFile, load_policy, save_policy
 from warehouse_marl.train.results import ResultsError, atomic_write_json
 
 
@@ -158,3 +159,11 @@ def resume_point(cfg: DictConfig, run_dir: Path) -> tuple[int, dict | None]:
             f"{cfg.train.total_steps}: choose another run= or name="
         )
     return step, ckpt
+
+
+def online_policy(run_dir: Path) -> PolicyFile:
+    """The run's policy.pt with the online weights of its last.pt in place of the ones it holds
+    (with `algo.eval_ema` policy.pt holds their average; otherwise the two are the same)."""
+    policy = load_policy(run_dir)
+    online = load_checkpoint(checkpoint_path(run_dir))["learner"]["online"]
+    return dataclasses.replace(policy, learner={**policy.learner, "online": online})
