@@ -54,7 +54,9 @@ def figure(totals: list[tuple[float, float, str]], episodes: int, out: Path) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(4.5, 4))
+    # a run is labelled by its seed where all runs are one case, else by its whole name
+    long = len({name.rsplit("-s", 1)[0] for *_, name in totals}) > 1
+    fig, ax = plt.subplots(figsize=(6.0 if long else 4.5, 4))
     for a, o, _ in totals:
         ax.plot([0, 1], [o, a], "-o", color="tab:green" if a >= o else "tab:red", alpha=0.7)
     span = max(max(t[0], t[1]) for t in totals) - min(min(t[0], t[1]) for t in totals)
@@ -62,11 +64,15 @@ def figure(totals: list[tuple[float, float, str]], episodes: int, out: Path) -> 
     for a, _, name in sorted(totals):
         last = max(a, last + gap)
         ax.annotate(
-            name.rsplit("-s", 1)[-1], (1.02, last), fontsize=7, va="center", annotation_clip=False
+            name if long else name.rsplit("-s", 1)[-1],
+            (1.02, last),
+            fontsize=6 if long else 7,
+            va="center",
+            annotation_clip=False,
         )
     ax.axhline(15, ls="--", color="grey", lw=1)
     ax.set_xticks([0, 1], ["online weights", "averaged weights"])
-    ax.set_xlim(-0.2, 1.25)
+    ax.set_xlim(-0.2, 1.6 if long else 1.25)
     ax.set_ylabel(f"greedy deliveries per episode ({episodes} episodes)")
     ax.set_title("one training run, evaluated two ways", fontsize=10)
     fig.tight_layout()

@@ -390,7 +390,7 @@ VARIANTS: dict[str, list[str]] = {
     # the presets only if, over seeds 100-111, its greedy last 10% is >= 15 in more seeds than
     # v7's (>= 11/12) and its mean >= v7's 17.88, and at 1M the paired 20-episode scores
     # (scripts/eval_average.py) of the average are >= the online ones' in mean; then the grid.
-    # Passed (learning.md 3.3.10: 11/12, 18.36, +1.26); the grid not run yet
+    # Passed (learning.md 3.3.10: 11/12, 18.36, +1.26): v8 of the presets, grid paper-plus-v11
     "r44_ema": [*V7, "algo.eval_ema=0.0001"],
     # round 9: the issue's other candidate options, each added to v2 (seeds 100-102, 1M)
     "v2_ln": [*V2, "algo.layer_norm=true"],
@@ -410,6 +410,10 @@ VARIANTS: dict[str, list[str]] = {
     "fastn5ln_lr1e3": [*FAST, "algo.n_step=5", "algo.layer_norm=true", "algo.lr=0.001"],
     "fastn5ln_lr3e4": [*FAST, "algo.n_step=5", "algo.layer_norm=true", "algo.lr=0.0003"],
 }
+# v8 (round 44: greedy evaluation with averaged weights, algo.eval_ema) undone in every variant
+# above, so that each still names the runs it made; r44_ema sets its own rate after the undo, and a
+# variant built on v8 goes below this line
+VARIANTS = {k: ["algo.eval_ema=0", *v] for k, v in VARIANTS.items()}
 
 
 def train(args: argparse.Namespace) -> None:

@@ -4,7 +4,7 @@
     wmarl reproduce --demo       the same pipeline at demo scale (a few minutes)  -> results/demo
     wmarl reproduce --plus       the same grid with the tuned learners (algo=dqn_plus,ddqn_plus,
                                  docs/learning.md) and the dual tables re-chosen for them
-                                 (reward=sparse,dual) -> results/paper-plus-v9, its report
+                                 (reward=sparse,dual) -> results/paper-plus-v11, its report
                                  setting each claim's verdict beside the paper-faithful sweep's
     wmarl reproduce -- seed=5,6  extra Hydra overrides for the sweep
 
@@ -30,10 +30,11 @@ from pathlib import Path
 # results/paper-plus-v5 v4 with the dual tables re-chosen for it (reward=dual_plus),
 # results/paper-plus-v6 v5 (v4 + a 128x128 network + the target copied every 500 steps) with the
 # same dual_plus, results/paper-plus-v7 v6 (v5 + a replay memory of the last 50k steps), and
-# results/paper-plus-v8 v7 (conf/algo/dqn_plus.yaml now: v6 with an update every 4 steps and the
+# results/paper-plus-v8 v7 (v6 with an update every 4 steps and the
 # target copied every 250) with dual_plus, and results/paper-plus-v9 v7 with the shipped dual
-# tables, re-chosen for v7 in round 38 (docs/learning.md 3.4)
-PLUS_NAME = "plus-v9"
+# tables, re-chosen for v7 in round 38 (docs/learning.md 3.4); results/paper-plus-v10 the same on
+# seeds 0-9, and results/paper-plus-v11 v8 (v7 + greedy evaluation with averaged weights, round 44)
+PLUS_NAME = "plus-v11"
 # what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
 PLUS_AXES = ("algo=dqn_plus,ddqn_plus", "reward=sparse,dual")
 

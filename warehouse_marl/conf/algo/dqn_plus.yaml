@@ -32,3 +32,7 @@ lr_anneal: 1.0           # v2, r6: lr -> 0 linearly (CleanRL ppo's anneal_lr); g
 action_gap: 0.9          # advantage learning (Bellemare et al. 2016): the diagnosed Q gaps are ~0.001
 temperature: 0.01        # v3, r14: Boltzmann exploration (softmax(Q / 0.01) in place of the argmax):
                          # with the sparse reward every tuning seed gets going (training 13.9 vs 7.6)
+eval_ema: 0.0001         # v8, r44: greedy evaluation (eval.csv, policy.pt) acts with a Polyak average
+                         # of the weights, theta_bar += 1e-4 (theta - theta_bar) after every update
+                         # (Polyak & Juditsky 1992); training unchanged: sparse greedy 18.36 vs v7's
+                         # 17.88, 11/12 vs 10/12 >= 15 (seeds 100-111)
