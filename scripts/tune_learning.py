@@ -414,6 +414,21 @@ VARIANTS: dict[str, list[str]] = {
 # above, so that each still names the runs it made; r44_ema sets its own rate after the undo, and a
 # variant built on v8 goes below this line
 VARIANTS = {k: ["algo.eval_ema=0", *v] for k, v in VARIANTS.items()}
+# the preset since round 44 (v7 + algo.eval_ema=0.0001)
+V8 = ["algo=ddqn_plus", "reward=sparse"]
+VARIANTS |= {
+    # round 45 (information, nothing chosen): options removed from v8 one at a time, seeds
+    # 100-102, 1M steps, as round 24 removed them from v4; the per-run removals in one pack
+    # (r45a), each pack-wide one in its own (r45_<option>); v8 without eval_ema is the same runs
+    # evaluated with their online weights (scripts/eval_average.py). learning.md section 4
+    "a8": V8,
+    "a8_dqn": ["algo=dqn_plus", "reward=sparse"],
+    "a8_no_al": [*V8, "algo.action_gap=0"],
+    "a8_no_temp": [*V8, "algo.temperature=0"],
+    "a8_eps05": [*V8, "algo.eps_end=0.05"],
+    "a8_no_share": [*V8, "algo.share_params=false", "algo.agent_id=false"],
+    "a8_no_dueling": [*V8, "algo.dueling=false"],
+}
 
 
 def train(args: argparse.Namespace) -> None:

@@ -29,11 +29,12 @@ from pathlib import Path
 # 4 steps, not 2), results/paper-plus-v4 v4 with the shipped dual tables (reward=dual),
 # results/paper-plus-v5 v4 with the dual tables re-chosen for it (reward=dual_plus),
 # results/paper-plus-v6 v5 (v4 + a 128x128 network + the target copied every 500 steps) with the
-# same dual_plus, results/paper-plus-v7 v6 (v5 + a replay memory of the last 50k steps), and
-# results/paper-plus-v8 v7 (v6 with an update every 4 steps and the
-# target copied every 250) with dual_plus, and results/paper-plus-v9 v7 with the shipped dual
-# tables, re-chosen for v7 in round 38 (docs/learning.md 3.4); results/paper-plus-v10 the same on
-# seeds 0-9, and results/paper-plus-v11 v8 (v7 + greedy evaluation with averaged weights, round 44)
+# same dual_plus, results/paper-plus-v7 v6 (v5 + a replay memory of the last 50k steps),
+# results/paper-plus-v8 v7 (v6 with an update every 4 steps and the target copied every 250) with
+# dual_plus, results/paper-plus-v9 v7 with the shipped dual tables, re-chosen for v7 in round 38
+# (docs/learning.md 3.4), results/paper-plus-v10 the same on seeds 0-9, results/paper-plus-v11 v8
+# (conf/algo/dqn_plus.yaml now: v7 + greedy evaluation with averaged weights, round 44) and
+# results/paper-plus-v12 v8 on seeds 0-9
 PLUS_NAME = "plus-v11"
 # what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
 PLUS_AXES = ("algo=dqn_plus,ddqn_plus", "reward=sparse,dual")
