@@ -414,8 +414,9 @@ VARIANTS: dict[str, list[str]] = {
 # above, so that each still names the runs it made; r44_ema sets its own rate after the undo, and a
 # variant built on v8 goes below this line
 VARIANTS = {k: ["algo.eval_ema=0", *v] for k, v in VARIANTS.items()}
-# the preset since round 44 (v7 + algo.eval_ema=0.0001)
-V8 = ["algo=ddqn_plus", "reward=sparse"]
+# the preset since round 44 (v7 + algo.eval_ema=0.0001): V7's overrides, which compose v8 now that
+# the presets hold it (the undo above is in the variant lists, not in V7)
+V8 = V7
 VARIANTS |= {
     # round 45 (information, nothing chosen): options removed from v8 one at a time, seeds
     # 100-102, 1M steps, as round 24 removed them from v4; the per-run removals in one pack
