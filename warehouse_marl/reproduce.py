@@ -28,7 +28,12 @@ import sys
 import time
 from pathlib import Path
 
-from warehouse_marl.train.record import done_runs, hardware, record_sweep  # wmarl sweep's too
+from warehouse_marl.train.record import (  # wmarl sweep's too
+    done_runs,
+    hardware,
+    record_sweep,
+    stop_reason,
+)
 
 TARGET_EPISODES = 20  # greedy episodes per run in targets.md (`wmarl plot --targets`'s default)
 # what --plus sweeps instead of the paper's {dqn, ddqn} x {sparse, dual}
@@ -220,11 +225,21 @@ def main(argv: list[str] | None = None) -> int:
     sweep_dir = results_dir / name
     before = done_runs(sweep_dir)
     t0 = time.perf_counter()
-    code = sweep_main(overrides, planner=planner, record=None)  # recorded in _finish
+    command = "wmarl reproduce " + " ".join(argv if argv is not None else sys.argv[2:])
+    try:
+        code = sweep_main(overrides, planner=planner, record=None)  # recorded in _finish
+    except KeyboardInterrupt as e:  # stopped by a signal: recorded, so its time is counted
+        if sweep_dir.is_dir():
+            trained = len(done_runs(sweep_dir) - before)
+            wall, hw = time.perf_counter() - t0, hardware()
+            reason = stop_reason(e)
+            record_sweep(
+                sweep_dir, command.strip(), wall, hw, args.jobs, trained, len(before), reason
+            )
+        raise
     if code:
         return code
     wall = time.perf_counter() - t0
-    command = "wmarl reproduce " + " ".join(argv if argv is not None else sys.argv[2:])
     # the --plus report compares with the paper-faithful sweep of the same scale, if it is there
     versus = [results_dir / scale] if plus else []
     return _finish(sweep_dir, scale, versus, command.strip(), wall, args.jobs, before)

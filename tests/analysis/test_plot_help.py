@@ -1,4 +1,4 @@
-"""`wmarl plot --help` and its argument errors answer without loading the analysis's libraries."""
+"""`wmarl plot --help`, its argument errors and a missing directory answer without loading the analysis's libraries."""
 
 from __future__ import annotations
 
@@ -19,7 +19,13 @@ print(code, ",".join(heavy) or "-")
 
 @pytest.mark.parametrize(
     "argv, code",
-    [(["plot", "--help"], 0), (["plot"], 2), (["plot", "results", "--bins", "0"], 2)],
+    [
+        (["plot", "--help"], 0),
+        (["plot"], 2),
+        (["plot", "results", "--bins", "0"], 2),
+        (["plot", "/nonexistent/sweep"], 2),
+        (["plot", "pyproject.toml"], 2),
+    ],
 )
 def test_plot_help_and_argument_errors_load_no_heavy_library(argv, code):
     out = subprocess.run(

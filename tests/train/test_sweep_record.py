@@ -78,3 +78,54 @@ def test_train_multirun_records_and_a_done_sweep_does_not(
     again = run_cli("train", "-m", *args)  # every run done: nothing launched, nothing recorded
     assert again.returncode == 0 and "nothing to train" in again.stdout
     assert len(json.loads(path.read_text())["invocations"]) == 1
+
+
+def test_a_sweep_stopped_by_a_signal_is_recorded_and_its_time_reported(
+    tmp_path: Path, small_overrides: list[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from warehouse_marl.analysis.report import _record_lines
+    from warehouse_marl.train.interrupt import Interrupted
+
+    sweep_dir = tmp_path / "sw"
+
+    def stopped_hydra(argv: list[str]) -> int:  # one run finished, then SIGTERM mid-pack
+        (sweep_dir / "dqn-sparse-s0").mkdir(parents=True, exist_ok=True)
+        (sweep_dir / "dqn-sparse-s0" / "summary.json").write_text('{"status": "done"}')
+        raise Interrupted(15, 1234)
+
+    monkeypatch.setattr(app, "run_hydra", stopped_hydra)
+    monkeypatch.setattr(rec, "hardware", lambda: "test cpu")
+    argv = [*small_overrides, f"results_dir={tmp_path}", "name=sw", "algo=dqn", "reward=sparse"]
+    argv += ["seed=0,1"]
+    with pytest.raises(Interrupted):  # still stops: the CLI prints where it resumes
+        app.sweep_main(argv)
+    (inv,) = json.loads((sweep_dir / "sweep.json").read_text())["invocations"]
+    assert inv["stopped"] == "SIGTERM at step 1234"
+    assert (inv["runs_trained"], inv["runs_done_before"]) == (1, 0)
+    # the resumed invocation runs to its end: the report sums both and says which one stopped
+    rec.record_sweep(sweep_dir, inv["command"], 100.0, "test cpu", 1, 1, 1)
+    record = json.loads((sweep_dir / "sweep.json").read_text())
+    lines = "\n".join(_record_lines(record, None, None))
+    assert "over 2 invocations" in lines
+    assert lines.count("stopped by SIGTERM at step 1234") == 1
+
+
+def test_a_reproduce_stopped_by_a_signal_is_recorded(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from warehouse_marl import reproduce
+    from warehouse_marl.train.interrupt import Interrupted
+
+    sweep_dir = tmp_path / "demo"
+
+    def stopped_sweep(overrides: list[str], **kw: object) -> int:
+        (sweep_dir / "dqn-sparse-s0").mkdir(parents=True)
+        raise Interrupted(2, 99)
+
+    monkeypatch.setattr(app, "sweep_main", stopped_sweep)
+    monkeypatch.setattr(reproduce, "hardware", lambda: "test cpu")
+    with pytest.raises(Interrupted):
+        reproduce.main(["--demo", "--results-dir", str(tmp_path)])
+    (inv,) = json.loads((sweep_dir / "sweep.json").read_text())["invocations"]
+    assert inv["stopped"] == "SIGINT at step 99" and inv["runs_trained"] == 0
+    assert inv["command"].startswith("wmarl reproduce --demo")

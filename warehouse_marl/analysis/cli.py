@@ -314,10 +314,12 @@ def main(argv: list[str] | None = None) -> int:
     formats = _check(args)
     if isinstance(formats, str):
         return _fail(formats)
+    root = Path(args.sweep_dir)
+    if not root.is_dir():  # before the analysis loads (pandas, matplotlib: seconds)
+        return _fail(f"{root}: {'not a directory' if root.exists() else 'no such directory'}")
     from warehouse_marl.analysis.index import find_sweeps
     from warehouse_marl.analysis.load import AnalysisError
 
-    root = Path(args.sweep_dir)
     sweeps = find_sweeps(root) if root.is_dir() else []
     try:
         if sweeps and sweeps != [root]:

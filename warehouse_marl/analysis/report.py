@@ -117,6 +117,7 @@ def _record_lines(
         parts = [
             f"`{i.get('command', '?')}` trained {i['runs_trained']} run(s) in "
             f"{_duration(float(i['wall_s']))}, {i.get('runs_done_before', 0)} done before it"
+            + (f", stopped by {i['stopped']}" if isinstance(i.get("stopped"), str) else "")
             for i in inv
             if isinstance(i.get("runs_trained"), int) and isinstance(i.get("wall_s"), int | float)
         ]

@@ -296,8 +296,14 @@ def sweep_main(
     dirs = {_run_dir(c).parent for pack in packs for c in pack}
     before = sweep_record.begin(dirs) if record else {}
     t0 = time.perf_counter()
-    with short_plan_in_logs():
-        code = run_hydra(hydra_argv)
+    try:
+        with short_plan_in_logs():
+            code = run_hydra(hydra_argv)
+    except KeyboardInterrupt as e:  # stopped by a signal: its time is the grid's too
+        if record:
+            stopped = sweep_record.stop_reason(e)
+            sweep_record.finish(record, argv, before, time.perf_counter() - t0, stopped)
+        raise
     if record and not code:
         sweep_record.finish(record, argv, before, time.perf_counter() - t0)
     return code or _not_done(packs)

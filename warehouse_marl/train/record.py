@@ -8,6 +8,9 @@ time of a partly trained grid says which part it timed).
     {"invocations": [{"command": "wmarl sweep seed=0,1", "wall_s": 812.4,
                       "hardware": "<cpu>, 16 logical CPUs, ...", "jobs": 1,
                       "runs_trained": 4, "runs_done_before": 0}, ...]}
+
+An invocation stopped by a signal (Ctrl-C, SIGTERM from `kill` or a scheduler) is recorded too,
+with ``"stopped": "SIGTERM at step 351352"``: its time counts in the grid's wall time.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ __all__ = [
     "launcher_jobs",
     "record_sweep",
     "shell_command",
+    "stop_reason",
 ]
 
 RECORD_FILE = "sweep.json"
@@ -69,9 +73,11 @@ def record_sweep(
     jobs: int | None,
     trained: int | None = None,
     done_before: int | None = None,
+    stopped: str | None = None,
 ) -> dict:
     """Append this invocation to ``sweep_dir/sweep.json``: with ``trained`` (runs it finished)
-    and ``done_before`` (runs done when it started); ``jobs`` None when not known."""
+    and ``done_before`` (runs done when it started); ``jobs`` None when not known; ``stopped``:
+    why it ended before its runs were done (a signal), None when it ran to its end."""
     from warehouse_marl.train.results import atomic_write_json
 
     path = Path(sweep_dir) / RECORD_FILE
@@ -86,6 +92,8 @@ def record_sweep(
         inv["jobs"] = jobs
     if trained is not None:
         inv |= {"runs_trained": trained, "runs_done_before": done_before or 0}
+    if stopped is not None:
+        inv["stopped"] = stopped
     rec.setdefault("invocations", []).append(inv)
     atomic_write_json(path, rec)
     return rec
@@ -117,11 +125,25 @@ def begin(sweep_dirs: Iterable[Path]) -> dict[Path, set[str]]:
     return {Path(d): done_runs(Path(d)) for d in sweep_dirs}
 
 
-def finish(prog: str, argv: Iterable[str], before: dict[Path, set[str]], wall_s: float) -> None:
-    """After a launch: one invocation appended to each sweep directory's ``sweep.json``."""
+def stop_reason(e: BaseException) -> str:
+    """'SIGTERM at step 351352' for a training stopped by a signal, else 'interrupted'."""
+    from warehouse_marl.train.interrupt import Interrupted
+
+    return f"{e.signame} at step {e.step}" if isinstance(e, Interrupted) else "interrupted"
+
+
+def finish(
+    prog: str,
+    argv: Iterable[str],
+    before: dict[Path, set[str]],
+    wall_s: float,
+    stopped: str | None = None,
+) -> None:
+    """After a launch (or its stop by a signal: ``stopped``): one invocation appended to each
+    sweep directory's ``sweep.json``."""
     argv = list(argv)
     command, hw, jobs = shell_command(prog, argv), hardware(), launcher_jobs(argv)
     for d, done in before.items():
         if d.is_dir():
             trained = len(done_runs(d) - done)
-            record_sweep(d, command, wall_s, hw, jobs, trained, len(done))
+            record_sweep(d, command, wall_s, hw, jobs, trained, len(done), stopped)
