@@ -213,6 +213,11 @@ def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         p.error("--epsilon must be in [0, 1] and --temperature >= 0")
     if not 1 <= args.mean_of <= len(args.run_dir):
         p.error(f"--mean-of must be in 1..{len(args.run_dir)} (the runs given)")
+    if args.loops and (args.epsilon > 0 or args.temperature > 0):  # a loop needs the argmax
+        p.error(
+            "--loops plays greedy episodes (an exact loop needs the argmax): --epsilon and "
+            "--temperature are for the behaviour report, without --loops"
+        )
     if not args.loops and args.mean_of > 1:
         p.error("--mean-of needs --loops")
     if not args.loops and len(args.run_dir) > 1:
