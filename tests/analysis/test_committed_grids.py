@@ -24,6 +24,7 @@ GRIDS = {
     "rware-tiny-4ag": [],
     "rware-small-4ag": [],
     "rware-tiny-2ag-2m": [],
+    "rware-tiny-2ag-4m": [],
     "rware-tiny-4ag-2m": [],
     "rware-small-4ag-2m": [],
     "rware-tiny-4ag-paper": [],
