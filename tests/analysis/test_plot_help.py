@@ -1,4 +1,5 @@
-"""`wmarl plot --help`, its argument errors and a missing directory answer without loading the analysis's libraries."""
+"""`wmarl plot --help`, its argument errors and a missing directory answer without loading the
+analysis's libraries."""
 
 from __future__ import annotations
 
