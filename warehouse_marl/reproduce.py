@@ -148,6 +148,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _record(
+    sweep_dir: Path, command: str, wall: float, jobs: int, before, stopped: str | None = None
+) -> None:
+    """This invocation into sweep.json: the runs it finished, and why it stopped if it did."""
+    trained = len(done_runs(sweep_dir) - before)
+    record_sweep(sweep_dir, command, wall, hardware(), jobs, trained, len(before), stopped)
+
+
 def _finish(
     sweep_dir: Path, scale: str, versus: list[Path], command: str, wall: float, jobs: int, before
 ) -> int:
@@ -165,8 +173,7 @@ def _finish(
         sweep_dir, env.layout, int(env.n_agents), int(env.max_steps), env.request_queue_size
     )
     print(f"baseline: BFS planner delivers {base['deliveries_per_episode']:.2f} pods per episode")
-    trained = len(done_runs(sweep_dir) - before)
-    record_sweep(sweep_dir, command, wall, hardware(), jobs, trained, len(before))
+    _record(sweep_dir, command, wall, jobs, before)
     from warehouse_marl.analysis import AnalysisError
     from warehouse_marl.analysis.cli import write_targets
     from warehouse_marl.analysis.report import analyse, write_report
@@ -230,12 +237,8 @@ def main(argv: list[str] | None = None) -> int:
         code = sweep_main(overrides, planner=planner, record=None)  # recorded in _finish
     except KeyboardInterrupt as e:  # stopped by a signal: recorded, so its time is counted
         if sweep_dir.is_dir():
-            trained = len(done_runs(sweep_dir) - before)
-            wall, hw = time.perf_counter() - t0, hardware()
-            reason = stop_reason(e)
-            record_sweep(
-                sweep_dir, command.strip(), wall, hw, args.jobs, trained, len(before), reason
-            )
+            wall = time.perf_counter() - t0
+            _record(sweep_dir, command.strip(), wall, args.jobs, before, stop_reason(e))
         raise
     if code:
         return code

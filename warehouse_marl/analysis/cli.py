@@ -320,7 +320,7 @@ def main(argv: list[str] | None = None) -> int:
     from warehouse_marl.analysis.index import find_sweeps
     from warehouse_marl.analysis.load import AnalysisError
 
-    sweeps = find_sweeps(root) if root.is_dir() else []
+    sweeps = find_sweeps(root)
     try:
         if sweeps and sweeps != [root]:
             return _plot_many(args, root, sweeps, formats)
